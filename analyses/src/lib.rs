@@ -1,0 +1,20 @@
+//! # acoss-analyses
+//!
+//! Numerics and analyses of the acoss workbench for the identification and control of
+//! flexible space structures. Every function returns plain result structs; nothing here
+//! knows about Rerun, files or paths.
+//!
+//! * [`model`] — modal models (2-6), (4-3), (5-26) and their file format.
+//! * [`freq`] — $G(j\omega)$, singular values, Bode magnitude and phase.
+//! * [`section3`] — test-signal and noise arithmetic of ACOSS-16 Section 3, Table 3-2.
+//! * [`linalg`] — dense kernels (small SVD, …).
+//! * [`lti`] — state-space systems and the modal realisation (4-3).
+//! * [`printed`] — printed values of the source documents and comparisons with them.
+#![forbid(unsafe_code)]
+
+pub mod freq;
+pub mod linalg;
+pub mod lti;
+pub mod model;
+pub mod printed;
+pub mod section3;

@@ -1,0 +1,9 @@
+//! Dense linear-algebra kernels, one file per problem.
+//!
+//! Built on faer where a general dense decomposition is needed; small fixed problems that
+//! the analyses call millions of times (singular values of a 3×3 frequency response) have
+//! their own allocation-free kernels here.
+
+pub mod svd_small;
+
+pub use faer::c64;

@@ -1,0 +1,5 @@
+//! Linear time-invariant systems in state-space form.
+
+pub mod ss;
+
+pub use ss::StateSpace;

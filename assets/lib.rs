@@ -1,0 +1,50 @@
+//! Embedded model data of acoss, with provenance.
+//!
+//! Every file here is plain text (TOML) that names its seed document, table and mode for
+//! every number and records each OCR resolution next to the number it resolved. The
+//! crate only embeds the files; parsing and validation live in `acoss-analyses`.
+#![forbid(unsafe_code)]
+
+/// A text asset embedded in the binary.
+#[derive(Debug, Clone, Copy)]
+pub struct Asset {
+    /// Short identifier used on the command line (e.g. `acoss2-advanced`).
+    pub id: &'static str,
+    /// Path of the file inside `assets/`, for messages and provenance.
+    pub path: &'static str,
+    /// The file's text.
+    pub text: &'static str,
+}
+
+/// ACOSS II advanced (non-ILAS) concept: 21 flexible modes of Tables 6-3/6-4/6-8.
+pub const ACOSS2_ADVANCED: Asset = Asset {
+    id: "acoss2-advanced",
+    path: "assets/models/acoss2-advanced.toml",
+    text: include_str!("models/acoss2-advanced.toml"),
+};
+
+/// ACOSS II baseline (ILAS) concept: 14 modes of Tables 6-1a/b/c and 6-2.
+pub const ACOSS2_BASELINE: Asset = Asset {
+    id: "acoss2-baseline",
+    path: "assets/models/acoss2-baseline.toml",
+    text: include_str!("models/acoss2-baseline.toml"),
+};
+
+/// Every embedded modal model.
+pub const MODELS: &[Asset] = &[ACOSS2_ADVANCED, ACOSS2_BASELINE];
+
+/// Printed values of ACOSS-16 Table 3-2 and the Section 2/3 equations behind it.
+pub const TABLE_3_2_PRINTED: Asset = Asset {
+    id: "table-3-2",
+    path: "assets/printed/table-3-2.toml",
+    text: include_str!("printed/table-3-2.toml"),
+};
+
+/// Looks up an embedded model by its id.
+pub fn model(id: &str) -> Option<Asset> {
+    MODELS.iter().copied().find(|a| a.id == id)
+}
+
+/// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`), embedded so
+/// that PNG figures render identically on machines without system fonts.
+pub const FONT_SANS: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
