@@ -133,7 +133,7 @@ impl ModalResponse {
         let k = self.n_out.min(self.n_in);
         let mut g = vec![c64::new(0.0, 0.0); self.n_out * self.n_in];
         let mut sigma = vec![0.0; omega.len() * k];
-        let small = k <= svd_small::MAX_DIM && self.n_out.max(self.n_in) <= 64;
+        let small = k <= svd_small::MAX_DIM;
         for (w, s) in omega.iter().zip(sigma.chunks_mut(k)) {
             self.eval_into(*w, &mut g);
             if small {

@@ -353,6 +353,15 @@ impl<'de> Deserialize<'de> for CField {
     }
 }
 
+/// " at line L, column C" of a TOML error (1-based), or "" without a span.
+fn toml_location(text: &str, e: &toml::de::Error) -> String {
+    let Some(span) = e.span() else { return String::new() };
+    let before = &text[..span.start.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    format!(" at line {line}, column {col}")
+}
+
 fn norm2(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -369,15 +378,12 @@ impl ModalModel {
             ModelFormat::Toml => {
                 let de = toml::Deserializer::parse(text).map_err(|e| ModelError::Syntax {
                     field: String::new(),
-                    message: format!("invalid TOML: {}", e.to_string().trim_end()),
+                    message: format!("invalid TOML{}: {}", toml_location(text, &e), e.message().trim_end()),
                 })?;
                 serde_path_to_error::deserialize(de).map_err(|e| {
                     let field = e.path().to_string();
                     ModelError::Syntax {
-                        message: format!(
-                            "field `{field}`: {}",
-                            e.inner().to_string().trim_end()
-                        ),
+                        message: format!("field `{field}`{}: {}", toml_location(text, e.inner()), e.inner().message().trim_end()),
                         field,
                     }
                 })?

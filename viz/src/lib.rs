@@ -5,11 +5,13 @@
 //! the JSON record beside it. No numerics beyond formatting happen here.
 #![forbid(unsafe_code)]
 
+pub mod blueprint;
 pub mod csv;
 pub mod figure;
 pub mod files;
 pub mod freq;
 pub mod png;
+pub mod readback;
 pub mod rrd;
 
 use std::path::Path;

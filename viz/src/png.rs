@@ -3,6 +3,7 @@
 
 use crate::figure::{Axis, Dash, Figure, Panel, Scale, Series};
 use plotters::coord::Shift;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::prelude::*;
 use std::sync::Once;
 
@@ -117,9 +118,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
             }
             for m in &panel.markers {
                 if m.x >= x0 && m.x <= x1 && m.y >= y0 && m.y <= y1 {
-                    chart
-                        .draw_series(std::iter::once(Text::new(m.label.clone(), (m.x, m.y), ("sans-serif", 12))))
-                        .map_err(draw_err(id))?;
+                    chart.draw_series(std::iter::once(marker_text(m))).map_err(draw_err(id))?;
                 }
             }
             chart
@@ -148,9 +147,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
             }
             for m in &panel.markers {
                 if m.x >= x0 && m.x <= x1 && m.y >= y0 && m.y <= y1 {
-                    chart
-                        .draw_series(std::iter::once(Text::new(m.label.clone(), (m.x, m.y), ("sans-serif", 12))))
-                        .map_err(draw_err(id))?;
+                    chart.draw_series(std::iter::once(marker_text(m))).map_err(draw_err(id))?;
                 }
             }
             chart
@@ -164,6 +161,11 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
         }
     }
     Ok(())
+}
+
+fn marker_text(m: &crate::figure::Marker) -> Text<'static, (f64, f64), String> {
+    let style = TextStyle::from(("sans-serif", 12).into_font()).pos(Pos::new(HPos::Center, VPos::Bottom));
+    Text::new(m.label.clone(), (m.x, m.y), style)
 }
 
 fn draw_series<'a, X>(
@@ -195,9 +197,16 @@ where
         };
         if first {
             let name = s.name.clone();
-            anno.label(name).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 10, y), (x + 14, y), (x + 24, y)], style)
-            });
+            match dash {
+                None => {
+                    anno.label(name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], style));
+                }
+                Some((a, b)) => {
+                    anno.label(name).legend(move |(x, y)| {
+                        plotters::element::DashedPathElement::new(vec![(x, y), (x + 28, y)].into_iter(), a.min(8), b.min(4), style)
+                    });
+                }
+            }
             first = false;
         }
     }

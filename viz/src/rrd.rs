@@ -15,11 +15,8 @@
 //! atomically.
 
 use crate::figure::{Dash, Figure, Panel, Scale, Series};
-use rerun::blueprint::{
-    Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView, TextDocumentView, TimePanel,
-    Vertical,
-};
-use rerun::{Color, DrawOrder, Image, LineStrips2D, Points2D, Radius, RecordingStreamBuilder, TextDocument, Transform3D};
+use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
+use rerun::{Color, Image, LineStrips2D, Points2D, Radius, RecordingStreamBuilder, TextDocument, Transform3D};
 
 /// Plot-frame width in scene units.
 pub const FRAME_W: f32 = 1000.0;
@@ -39,9 +36,11 @@ fn sdk<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
 }
 
 /// Text ink on the white plot background.
-const INK: Color = Color::from_rgb(30, 30, 30);
-const GRID_MAJOR: Color = Color::from_rgb(190, 190, 190);
-const GRID_MINOR: Color = Color::from_rgb(228, 228, 228);
+const INK: [u8; 3] = [30, 30, 30];
+const GRID_MAJOR: [u8; 3] = [190, 190, 190];
+const GRID_MINOR: [u8; 3] = [228, 228, 228];
+/// Label boxes: Rerun draws a label on a box of the point's colour with contrasting text.
+const LABEL: [u8; 3] = [250, 250, 250];
 
 /// Maps data coordinates of a panel to plot-frame coordinates.
 #[derive(Debug, Clone, Copy)]
@@ -185,10 +184,12 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
     let map = FrameMap::new(fig, panel);
     let (w, h) = (FRAME_W, FRAME_H);
 
-    // White background: a small white image scaled to the frame.
-    let bg = Image::from_rgb24(vec![255u8; 4 * 4 * 3], [4, 4]).with_draw_order(DrawOrder(-100.0));
-    rec.log_static(format!("{base}/background"), &[&bg as &dyn rerun::AsComponents, &Transform3D::from_scale([w / 4.0, h / 4.0, 1.0])])
-        .map_err(sdk(id))?;
+    // White background over the whole visible region: a 4×4 white image scaled into place.
+    let (bx0, bx1, by0, by1) = panel_bounds(panel);
+    let bg = Image::from_rgb24(vec![255u8; 4 * 4 * 3], [4, 4]).with_draw_order(-100.0);
+    let place = Transform3D::from_translation([bx0 as f32, by0 as f32, 0.0])
+        .with_scale([(bx1 - bx0) as f32 / 4.0, (by1 - by0) as f32 / 4.0, 1.0]);
+    rec.log_static(format!("{base}/background"), &[&bg as &dyn rerun::AsComponents, &place]).map_err(sdk(id))?;
 
     // Grid.
     let mut major_lines = Vec::new();
@@ -228,18 +229,18 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
     }
     rec.log_static(
         format!("{base}/grid/minor"),
-        &LineStrips2D::new(minor_lines).with_colors([GRID_MINOR]).with_radii([Radius::new_ui_points(0.5)]).with_draw_order(-50.0),
+        &LineStrips2D::new(minor_lines).with_colors([color(GRID_MINOR)]).with_radii([Radius::new_ui_points(0.5)]).with_draw_order(-50.0),
     )
     .map_err(sdk(id))?;
     rec.log_static(
         format!("{base}/grid/major"),
-        &LineStrips2D::new(major_lines).with_colors([GRID_MAJOR]).with_radii([Radius::new_ui_points(0.6)]).with_draw_order(-40.0),
+        &LineStrips2D::new(major_lines).with_colors([color(GRID_MAJOR)]).with_radii([Radius::new_ui_points(0.6)]).with_draw_order(-40.0),
     )
     .map_err(sdk(id))?;
     rec.log_static(
         format!("{base}/grid/frame"),
         &LineStrips2D::new([vec![[0.0, 0.0], [w, 0.0], [w, h], [0.0, h], [0.0, 0.0]]])
-            .with_colors([INK])
+            .with_colors([color(INK)])
             .with_radii([Radius::new_ui_points(1.0)])
             .with_draw_order(-30.0),
     )
@@ -250,7 +251,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
             .with_labels(tick_lbl)
             .with_show_labels(true)
             .with_radii([Radius::new_ui_points(0.0)])
-            .with_colors([INK])
+            .with_colors([color(LABEL)])
             .with_draw_order(40.0),
     )
     .map_err(sdk(id))?;
@@ -260,7 +261,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
             .with_labels([fig.x_axis.title(), panel.y_axis.title(), panel.title.clone()])
             .with_show_labels(true)
             .with_radii([Radius::new_ui_points(0.0)])
-            .with_colors([INK])
+            .with_colors([color(LABEL)])
             .with_draw_order(40.0),
     )
     .map_err(sdk(id))?;
@@ -278,24 +279,23 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
         .map_err(sdk(id))?;
     }
 
-    // Legend (top right inside the frame).
-    let lx = w - 330.0;
+    // Legend below the frame, two entries per row: a line sample with its label under it.
     let mut legend_lines = Vec::new();
     let mut legend_colors = Vec::new();
     let mut legend_pos = Vec::new();
     let mut legend_lbl = Vec::new();
     for (k, s) in panel.series.iter().enumerate() {
-        let y = 18.0 + 20.0 * k as f32;
-        let sample = vec![[lx, y], [lx + 44.0, y]];
+        let (cx, y) = legend_slot(k);
+        let sample = vec![[cx - 70.0, y], [cx + 70.0, y]];
         let pieces = match dash_lengths(s.style.dash) {
             None => vec![sample],
-            Some((on, off)) => dash_polyline(&sample, on * 0.6, off * 0.6),
+            Some((on, off)) => dash_polyline(&sample, on * 0.7, off * 0.7),
         };
         for p in pieces {
             legend_lines.push(p);
             legend_colors.push(color(s.style.color));
         }
-        legend_pos.push([lx + 50.0, y]);
+        legend_pos.push([cx, y + 5.0]);
         legend_lbl.push(s.name.clone());
     }
     if !panel.series.is_empty() {
@@ -303,7 +303,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
             format!("{base}/legend/samples"),
             &LineStrips2D::new(legend_lines)
                 .with_colors(legend_colors)
-                .with_radii([Radius::new_ui_points(1.2)])
+                .with_radii([Radius::new_ui_points(1.4)])
                 .with_draw_order(31.0),
         )
         .map_err(sdk(id))?;
@@ -313,7 +313,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
                 .with_labels(legend_lbl)
                 .with_show_labels(true)
                 .with_radii([Radius::new_ui_points(0.0)])
-                .with_colors([INK])
+                .with_colors([color(LABEL)])
                 .with_draw_order(32.0),
         )
         .map_err(sdk(id))?;
@@ -329,33 +329,56 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
         .collect();
     if !visible.is_empty() {
         rec.log_static(
-            format!("{base}/markers"),
-            &Points2D::new(visible.iter().map(|m| [map.x(m.x), map.y(m.y) - 4.0]))
+            format!("{base}/markers/points"),
+            &Points2D::new(visible.iter().map(|m| [map.x(m.x), map.y(m.y)]))
+                .with_radii([Radius::new_ui_points(2.0)])
+                .with_colors([color(INK)])
+                .with_draw_order(20.0),
+        )
+        .map_err(sdk(id))?;
+        rec.log_static(
+            format!("{base}/markers/labels"),
+            &Points2D::new(visible.iter().map(|m| [map.x(m.x), map.y(m.y) - 22.0]))
                 .with_labels(visible.iter().map(|m| m.label.clone()))
                 .with_show_labels(true)
-                .with_radii([Radius::new_ui_points(2.0)])
-                .with_colors([INK])
-                .with_draw_order(20.0),
+                .with_radii([Radius::new_ui_points(0.0)])
+                .with_colors([color(LABEL)])
+                .with_draw_order(21.0),
         )
         .map_err(sdk(id))?;
     }
     Ok(())
 }
 
-/// The blueprint of a figure: its panels stacked on the left, the text panel on the
-/// right, side panels collapsed.
-pub fn figure_blueprint(fig: &Figure) -> Blueprint {
-    let views: Vec<ContainerLike> = fig
+/// Centre and height of the k-th legend entry (two per row below the frame).
+fn legend_slot(k: usize) -> (f32, f32) {
+    let col = (k % 2) as f32;
+    let row = (k / 2) as f32;
+    (FRAME_W * (0.25 + 0.5 * col), FRAME_H + 84.0 + 40.0 * row)
+}
+
+/// Visible region of a panel's 2-D view: the frame plus room for tick labels, titles
+/// and the legend rows below.
+pub fn panel_bounds(panel: &Panel) -> (f64, f64, f64, f64) {
+    let rows = panel.series.len().div_ceil(2) as f64;
+    (-120.0, FRAME_W as f64 + 30.0, -50.0, FRAME_H as f64 + 84.0 + 40.0 * rows + 10.0)
+}
+
+/// The blueprint of a figure: its panels stacked on the left (each framed by
+/// [`panel_bounds`]), the text panel on the right, side panels collapsed.
+pub fn figure_blueprint(fig: &Figure) -> BlueprintSpec {
+    let views: Vec<Node> = fig
         .panels
         .iter()
-        .map(|p| Spatial2DView::new(p.title.clone()).with_origin(format!("/panels/{}", p.name)).into())
+        .map(|p| {
+            let (x0, x1, y0, y1) = panel_bounds(p);
+            Node::View(ViewSpec::new(ViewKind::Spatial2D, p.title.clone(), format!("/panels/{}", p.name)).with_bounds_2d(x0, x1, y0, y1))
+        })
         .collect();
-    let left: ContainerLike = if views.len() == 1 { views.into_iter().next().expect("one view") } else { Vertical::new(views).into() };
-    let text: ContainerLike = TextDocumentView::new("About this figure").with_origin("/description").into();
-    Blueprint::new(Horizontal::new([left, text]).with_column_shares([3.0, 1.0]))
-        .with_blueprint_panel(BlueprintPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed))
-        .with_time_panel(TimePanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed))
+    let n = views.len();
+    let left = if n == 1 { views.into_iter().next().expect("one view") } else { Node::vertical(views, vec![1.0; n]) };
+    let text = Node::View(ViewSpec::new(ViewKind::TextDocument, "About this figure", "/description"));
+    BlueprintSpec { root: Node::horizontal(vec![left, text], vec![3.0, 1.0]), time_panel: TimePanel::default() }
 }
 
 /// A deterministic recording id derived from the figure id (same command, same ids).
@@ -375,9 +398,9 @@ pub fn figure_rrd(fig: &Figure) -> Result<Vec<u8>, RrdError> {
     let (rec, storage) = RecordingStreamBuilder::new("acoss")
         .recording_id(recording_id(id))
         .recording_name(fig.id.clone())
-        .with_blueprint(figure_blueprint(fig))
         .memory()
         .map_err(sdk(id))?;
+    crate::blueprint::send(&rec, &recording_id(id), &figure_blueprint(fig)).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
     rec.log_static("description", &TextDocument::from_markdown(fig.description_md.clone())).map_err(sdk(id))?;
     for p in &fig.panels {
         log_panel(&rec, fig, p)?;

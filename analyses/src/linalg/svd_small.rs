@@ -27,14 +27,15 @@
 
 use faer::c64;
 
-/// Largest matrix dimension the stack-based kernel handles without allocation.
+/// Largest `min(m, n)` the Jacobi kernel handles (larger problems go to faer's SVD); up to
+/// `MAX_DIM × MAX_DIM` it runs without allocation.
 pub const MAX_DIM: usize = 8;
 
 /// Singular values of the column-major `m × n` matrix `a` (length `m·n`), written to
 /// `out[..min(m, n)]` in decreasing order. `a` is used as workspace and overwritten.
 ///
-/// Panics only on programmer error (`a.len() != m·n`, `out` too short, or a dimension
-/// above [`MAX_DIM`] on the wide side); callers validate shapes first.
+/// Panics only on programmer error (`a.len() != m·n`, `out` too short, or
+/// `min(m, n)` above [`MAX_DIM`]); callers validate shapes first.
 pub fn singular_values_in_place(a: &mut [c64], m: usize, n: usize, out: &mut [f64]) {
     assert_eq!(a.len(), m * n, "singular_values_in_place: a has wrong length");
     let k = m.min(n);
@@ -45,20 +46,29 @@ pub fn singular_values_in_place(a: &mut [c64], m: usize, n: usize, out: &mut [f6
     // Work on columns of length `rows` with `cols <= rows`: if n > m, use A^H.
     let (rows, cols) = if n <= m { (m, n) } else { (n, m) };
     assert!(cols <= MAX_DIM, "singular_values_in_place: dimension above MAX_DIM");
-    let mut buf = [c64::new(0.0, 0.0); MAX_DIM * 64];
-    let work: &mut [c64] = if n <= m {
-        a
+    if n <= m {
+        finish(a, rows, cols, out, k);
+        return;
+    }
+    // n > m: work on the conjugate transpose (n × m), on the stack when small.
+    let mut small = [c64::new(0.0, 0.0); MAX_DIM * MAX_DIM];
+    let mut heap = Vec::new();
+    let work: &mut [c64] = if rows * cols <= small.len() {
+        &mut small[..rows * cols]
     } else {
-        // Conjugate transpose into the stack buffer (rows = n up to 64 supported here).
-        assert!(rows * cols <= buf.len(), "singular_values_in_place: matrix too large");
-        for i in 0..m {
-            for j in 0..n {
-                buf[i * n + j] = a[j * m + i].conj();
-            }
-        }
-        &mut buf[..rows * cols]
+        heap.resize(rows * cols, c64::new(0.0, 0.0));
+        &mut heap
     };
-    jacobi_columns(work, rows, cols);
+    for i in 0..m {
+        for j in 0..n {
+            work[i * n + j] = a[j * m + i].conj();
+        }
+    }
+    finish(work, rows, cols, out, k);
+}
+
+fn finish(work: &mut [c64], rows: usize, cols: usize, out: &mut [f64], k: usize) {
+    let _ = jacobi_columns(work, rows, cols);
     for (j, o) in out.iter_mut().take(cols).enumerate() {
         *o = col_norm2(&work[j * rows..(j + 1) * rows]).sqrt();
     }
@@ -70,7 +80,7 @@ pub fn singular_values_in_place(a: &mut [c64], m: usize, n: usize, out: &mut [f6
 pub fn singular_values(a: &[c64], m: usize, n: usize) -> Vec<f64> {
     let mut work = a.to_vec();
     let mut out = vec![0.0; m.min(n)];
-    if m.min(n) <= MAX_DIM && m.max(n) <= 64 {
+    if m.min(n) <= MAX_DIM {
         singular_values_in_place(&mut work, m, n, &mut out);
     } else {
         let mat = faer::Mat::<c64>::from_fn(m, n, |i, j| a[j * m + i]);
@@ -84,46 +94,56 @@ fn col_norm2(col: &[c64]) -> f64 {
     col.iter().map(|z| z.re * z.re + z.im * z.im).sum()
 }
 
-fn jacobi_columns(a: &mut [c64], rows: usize, cols: usize) {
+/// Rotates columns until mutually orthogonal; returns the number of sweeps used (4–5 for
+/// the 3×3 frequency responses of `acoss2-advanced`, counting the final check sweep).
+fn jacobi_columns(a: &mut [c64], rows: usize, cols: usize) -> usize {
     let eps = 4.0 * f64::EPSILON;
-    for _sweep in 0..30 {
+    let mut norms = [0.0f64; MAX_DIM];
+    for sweep in 0..30 {
+        // Squared column norms, recomputed each sweep and updated exactly within it
+        // (α' = α − t|γ|, β' = β + t|γ| for the rotation that annihilates γ).
+        for (j, n) in norms.iter_mut().take(cols).enumerate() {
+            *n = col_norm2(&a[j * rows..(j + 1) * rows]);
+        }
         let mut rotated = false;
         for p in 0..cols {
             for q in (p + 1)..cols {
                 let (head, tail) = a.split_at_mut(q * rows);
                 let ap = &mut head[p * rows..(p + 1) * rows];
                 let aq = &mut tail[..rows];
-                let mut alpha = 0.0;
-                let mut beta = 0.0;
+                let (alpha, beta) = (norms[p], norms[q]);
                 let mut gamma = c64::new(0.0, 0.0);
-                for i in 0..rows {
-                    alpha += ap[i].re * ap[i].re + ap[i].im * ap[i].im;
-                    beta += aq[i].re * aq[i].re + aq[i].im * aq[i].im;
-                    gamma += ap[i].conj() * aq[i];
+                for (x, y) in ap.iter().zip(aq.iter()) {
+                    gamma += x.conj() * y;
                 }
-                let g = gamma.norm();
-                if g == 0.0 || g <= eps * (alpha * beta).sqrt() {
+                // |γ|² against ε²αβ: no hypot, no square root on the convergence path.
+                let g2 = gamma.re * gamma.re + gamma.im * gamma.im;
+                if g2 == 0.0 || g2 <= eps * eps * alpha * beta {
                     continue;
                 }
                 rotated = true;
-                let phase = gamma / g; // e^{iφ}
-                let zeta = (beta - alpha) / (2.0 * g);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let t = if zeta == 0.0 { 1.0 } else { t };
+                let g = g2.sqrt();
+                let inv_g = 1.0 / g;
+                let phase = c64::new(gamma.re * inv_g, -gamma.im * inv_g); // e^{-iφ}
+                let zeta = (beta - alpha) * 0.5 * inv_g;
+                let t = if zeta == 0.0 { 1.0 } else { zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt()) };
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
-                for i in 0..rows {
-                    let x = ap[i];
-                    let y = aq[i] * phase.conj(); // e^{-iφ} a_q
-                    ap[i] = x * c - y * s;
-                    aq[i] = x * s + y * c;
+                for (x, y) in ap.iter_mut().zip(aq.iter_mut()) {
+                    let xp = *x;
+                    let yq = *y * phase; // e^{-iφ} a_q
+                    *x = xp * c - yq * s;
+                    *y = xp * s + yq * c;
                 }
+                norms[p] = alpha - t * g;
+                norms[q] = beta + t * g;
             }
         }
         if !rotated {
-            break;
+            return sweep + 1;
         }
     }
+    30
 }
 
 #[cfg(test)]

@@ -1,0 +1,7 @@
+//! One file per subcommand.
+
+pub mod list;
+pub mod model;
+pub mod reproduce;
+pub mod run;
+pub mod table;

@@ -1,0 +1,35 @@
+//! Exit-code classification.
+//!
+//! * 0 — success;
+//! * 2 — bad input: a malformed or invalid model file, an unknown id, an option value out
+//!   of range. The message names the file, field and value.
+//! * 1 — internal failure (I/O, a numerical method that did not converge, a bug).
+
+use std::fmt;
+
+/// An error caused by the user's input; the CLI exits with code 2.
+#[derive(Debug)]
+pub struct BadInput(pub String);
+
+impl fmt::Display for BadInput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// Shorthand for returning a [`BadInput`] error.
+pub fn bad_input<T>(msg: impl Into<String>) -> anyhow::Result<T> {
+    Err(anyhow::Error::new(BadInput(msg.into())))
+}
+
+/// Exit code for an error.
+pub fn exit_code(e: &anyhow::Error) -> i32 {
+    if e.chain().any(|c| c.downcast_ref::<BadInput>().is_some()) { 2 } else { 1 }
+}
+
+/// Whether the error is a closed output pipe (`acoss list | head`): not a failure.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+}
