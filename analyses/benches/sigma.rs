@@ -11,7 +11,9 @@ fn bench(c: &mut Criterion) {
     let m = ModalModel::from_toml_str(acoss_assets::ACOSS2_ADVANCED.text).expect("embedded model");
     let omega = log_grid(0.1, 1000.0, 10_000);
     let resp = ModalResponse::new(&m);
-    c.bench_function("sigma_acoss2_advanced_1e4_freqs", |b| b.iter(|| black_box(resp.singular_values(black_box(&omega)))));
+    c.bench_function("sigma_acoss2_advanced_1e4_freqs", |b| {
+        b.iter(|| black_box(resp.singular_values(black_box(&omega))))
+    });
     c.bench_function("sigma_acoss2_advanced_1e4_freqs_incl_setup", |b| {
         b.iter(|| black_box(ModalResponse::new(black_box(&m)).singular_values(black_box(&omega))))
     });

@@ -78,7 +78,13 @@ impl ModalResponse {
             }
         }
         let orders = model.outputs.iter().map(|o| o.kind.derivative_order()).collect();
-        ModalResponse { n_out, n_in, poles, residues, orders }
+        ModalResponse {
+            n_out,
+            n_in,
+            poles,
+            residues,
+            orders,
+        }
     }
 
     /// Number of outputs.
@@ -142,7 +148,11 @@ impl ModalResponse {
                 s.copy_from_slice(&svd_small::singular_values(&g, self.n_out, self.n_in));
             }
         }
-        SigmaResponse { omega: omega.to_vec(), k, sigma }
+        SigmaResponse {
+            omega: omega.to_vec(),
+            k,
+            sigma,
+        }
     }
 }
 
@@ -208,7 +218,11 @@ pub fn bode(model: &ModalModel, p: usize, q: usize, omega: &[f64]) -> Bode {
         mag.push(to_db(z.norm()));
         raw.push(z.arg().to_degrees());
     }
-    Bode { omega: omega.to_vec(), magnitude_db: mag, phase_deg: unwrap_deg(&raw) }
+    Bode {
+        omega: omega.to_vec(),
+        magnitude_db: mag,
+        phase_deg: unwrap_deg(&raw),
+    }
 }
 
 /// Unwraps a phase sequence in degrees: adds multiples of 360° so that consecutive
@@ -260,9 +274,20 @@ mod tests {
             title: String::new(),
             ilas: false,
             provenance: Provenance::default(),
-            inputs: (0..2).map(|k| InputChannel { name: format!("u{k}"), unit: "N".into(), description: String::new() }).collect(),
+            inputs: (0..2)
+                .map(|k| InputChannel {
+                    name: format!("u{k}"),
+                    unit: "N".into(),
+                    description: String::new(),
+                })
+                .collect(),
             outputs: (0..2)
-                .map(|k| OutputChannel { name: format!("y{k}"), unit: "m".into(), kind: kinds[k], description: String::new() })
+                .map(|k| OutputChannel {
+                    name: format!("y{k}"),
+                    unit: "m".into(),
+                    kind: kinds[k],
+                    description: String::new(),
+                })
                 .collect(),
             modes: vec![
                 mode(1, 1.0, 0.01, [2.0, 0.0], [1.5, 0.0]),
@@ -281,11 +306,14 @@ mod tests {
         let s = singular_values(&m, &w);
         let b11 = bode(&m, 0, 0, &w);
         let b22 = bode(&m, 1, 1, &w);
-        for i in 0..w.len() {
-            let mut mags = [10f64.powf(b11.magnitude_db[i] / 20.0), 10f64.powf(b22.magnitude_db[i] / 20.0)];
+        for (i, wi) in w.iter().enumerate() {
+            let mut mags = [
+                10f64.powf(b11.magnitude_db[i] / 20.0),
+                10f64.powf(b22.magnitude_db[i] / 20.0),
+            ];
             mags.sort_by(|a, b| b.total_cmp(a));
             for j in 0..2 {
-                assert!((s.at(i)[j] - mags[j]).abs() <= 1e-14 * mags[0], "w = {}", w[i]);
+                assert!((s.at(i)[j] - mags[j]).abs() <= 1e-14 * mags[0], "w = {wi}");
             }
         }
     }
@@ -299,8 +327,8 @@ mod tests {
         let bp = bode(&pos, 0, 0, &w);
         let br = bode(&rate, 0, 0, &w);
         let ba = bode(&acc, 0, 0, &w);
-        for i in 0..w.len() {
-            let d = 20.0 * w[i].log10();
+        for (i, wi) in w.iter().enumerate() {
+            let d = 20.0 * wi.log10();
             assert!((br.magnitude_db[i] - bp.magnitude_db[i] - d).abs() < 1e-9);
             assert!((ba.magnitude_db[i] - bp.magnitude_db[i] - 2.0 * d).abs() < 1e-9);
             let dphi = br.phase_deg[i] - bp.phase_deg[i];

@@ -355,7 +355,9 @@ impl<'de> Deserialize<'de> for CField {
 
 /// " at line L, column C" of a TOML error (1-based), or "" without a span.
 fn toml_location(text: &str, e: &toml::de::Error) -> String {
-    let Some(span) = e.span() else { return String::new() };
+    let Some(span) = e.span() else {
+        return String::new();
+    };
     let before = &text[..span.start.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
@@ -383,7 +385,11 @@ impl ModalModel {
                 serde_path_to_error::deserialize(de).map_err(|e| {
                     let field = e.path().to_string();
                     ModelError::Syntax {
-                        message: format!("field `{field}`{}: {}", toml_location(text, e.inner()), e.inner().message().trim_end()),
+                        message: format!(
+                            "field `{field}`{}: {}",
+                            toml_location(text, e.inner()),
+                            e.inner().message().trim_end()
+                        ),
                         field,
                     }
                 })?
@@ -434,7 +440,11 @@ impl ModalModel {
             return Err(ModelError::invalid("inputs", "[]", "a model needs at least one input"));
         }
         if raw.outputs.is_empty() {
-            return Err(ModelError::invalid("outputs", "[]", "a model needs at least one output"));
+            return Err(ModelError::invalid(
+                "outputs",
+                "[]",
+                "a model needs at least one output",
+            ));
         }
         if raw.modes.is_empty() {
             return Err(ModelError::invalid("modes", "[]", "a model needs at least one mode"));
@@ -459,10 +469,18 @@ impl ModalModel {
                 return Err(ModelError::invalid(at("id"), m.id, "duplicate mode id"));
             }
             if !m.omega_rad_per_s.is_finite() {
-                return Err(ModelError::invalid(at("omega_rad_per_s"), m.omega_rad_per_s, "not a finite number"));
+                return Err(ModelError::invalid(
+                    at("omega_rad_per_s"),
+                    m.omega_rad_per_s,
+                    "not a finite number",
+                ));
             }
             if m.omega_rad_per_s < 0.0 {
-                return Err(ModelError::invalid(at("omega_rad_per_s"), m.omega_rad_per_s, "natural frequency must be >= 0 rad/s"));
+                return Err(ModelError::invalid(
+                    at("omega_rad_per_s"),
+                    m.omega_rad_per_s,
+                    "natural frequency must be >= 0 rad/s",
+                ));
             }
             if !m.zeta.is_finite() {
                 return Err(ModelError::invalid(at("zeta"), m.zeta, "not a finite number"));
@@ -478,12 +496,20 @@ impl ModalModel {
                 ));
             }
             if let Some(j) = m.b.iter().position(|x| !x.is_finite()) {
-                return Err(ModelError::invalid(format!("{}[{j}]", at("b")), m.b[j], "not a finite number"));
+                return Err(ModelError::invalid(
+                    format!("{}[{j}]", at("b")),
+                    m.b[j],
+                    "not a finite number",
+                ));
             }
             let c = match m.c {
                 CField::SameAsB => {
                     if !raw.ilas {
-                        return Err(ModelError::invalid(at("c"), "\"b\"", "c = \"b\" is only allowed in an ILAS model (set ilas = true)"));
+                        return Err(ModelError::invalid(
+                            at("c"),
+                            "\"b\"",
+                            "c = \"b\" is only allowed in an ILAS model (set ilas = true)",
+                        ));
                     }
                     m.b.clone()
                 }
@@ -496,10 +522,18 @@ impl ModalModel {
                         ));
                     }
                     if let Some(j) = c.iter().position(|x| !x.is_finite()) {
-                        return Err(ModelError::invalid(format!("{}[{j}]", at("c")), c[j], "not a finite number"));
+                        return Err(ModelError::invalid(
+                            format!("{}[{j}]", at("c")),
+                            c[j],
+                            "not a finite number",
+                        ));
                     }
                     if raw.ilas && c != m.b {
-                        return Err(ModelError::invalid(at("c"), fmt_vec(&c), "an ILAS model needs c = b for every mode"));
+                        return Err(ModelError::invalid(
+                            at("c"),
+                            fmt_vec(&c),
+                            "an ILAS model needs c = b for every mode",
+                        ));
                     }
                     c
                 }
@@ -508,7 +542,11 @@ impl ModalModel {
                 if let Some(v) = v
                     && !(v.is_finite() && v >= 0.0)
                 {
-                    return Err(ModelError::invalid(at(name), v, "a magnitude must be a finite number >= 0"));
+                    return Err(ModelError::invalid(
+                        at(name),
+                        v,
+                        "a magnitude must be a finite number >= 0",
+                    ));
                 }
             }
             modes.push(Mode {
@@ -530,7 +568,11 @@ impl ModalModel {
         for (k, g) in raw.groups.into_iter().enumerate() {
             for id in &g.modes {
                 if !seen.contains(id) {
-                    return Err(ModelError::invalid(format!("groups[{k}] ({}).modes", g.name), id, "no mode with this id"));
+                    return Err(ModelError::invalid(
+                        format!("groups[{k}] ({}).modes", g.name),
+                        id,
+                        "no mode with this id",
+                    ));
                 }
             }
             groups.push(ModeGroup {
@@ -554,12 +596,21 @@ impl ModalModel {
             inputs: raw
                 .inputs
                 .into_iter()
-                .map(|c| InputChannel { name: c.name, unit: c.unit, description: c.description })
+                .map(|c| InputChannel {
+                    name: c.name,
+                    unit: c.unit,
+                    description: c.description,
+                })
                 .collect(),
             outputs: raw
                 .outputs
                 .into_iter()
-                .map(|c| OutputChannel { name: c.name, unit: c.unit, kind: c.kind, description: c.description })
+                .map(|c| OutputChannel {
+                    name: c.name,
+                    unit: c.unit,
+                    kind: c.kind,
+                    description: c.description,
+                })
                 .collect(),
             modes,
             groups,
@@ -663,10 +714,18 @@ fn check_unique_names<'a>(names: impl Iterator<Item = &'a str>, what: &str) -> R
     let mut seen = std::collections::BTreeSet::new();
     for (k, n) in names.enumerate() {
         if n.trim().is_empty() {
-            return Err(ModelError::invalid(format!("{what}[{k}].name"), "\"\"", "a channel needs a name"));
+            return Err(ModelError::invalid(
+                format!("{what}[{k}].name"),
+                "\"\"",
+                "a channel needs a name",
+            ));
         }
         if !seen.insert(n) {
-            return Err(ModelError::invalid(format!("{what}[{k}].name"), format!("\"{n}\""), "duplicate channel name"));
+            return Err(ModelError::invalid(
+                format!("{what}[{k}].name"),
+                format!("\"{n}\""),
+                "duplicate channel name",
+            ));
         }
     }
     Ok(())
@@ -700,7 +759,9 @@ c = [1.0]
     fn invalid_field(text: &str) -> String {
         match ModalModel::from_toml_str(text) {
             Err(ModelError::Invalid { field, .. }) => field,
-            Err(ModelError::Syntax { message, .. }) => panic!("expected Invalid, got Syntax: {message}"),
+            Err(ModelError::Syntax { message, .. }) => {
+                panic!("expected Invalid, got Syntax: {message}")
+            }
             Ok(_) => panic!("expected an error"),
         }
     }
@@ -749,7 +810,9 @@ c = [1.0]
     fn syntax_error_reports_line() {
         let text = MINIMAL.replace("zeta = 0.02", "zeta = = 0.02");
         match ModalModel::from_toml_str(&text) {
-            Err(ModelError::Syntax { message, .. }) => assert!(message.contains("line"), "{message}"),
+            Err(ModelError::Syntax { message, .. }) => {
+                assert!(message.contains("line"), "{message}")
+            }
             other => panic!("{other:?}"),
         }
     }
@@ -766,7 +829,10 @@ c = [1.0]
     #[test]
     fn unknown_field_rejected() {
         let text = MINIMAL.replace("zeta = 0.02", "zeta = 0.02\nomega = 3.0");
-        assert!(matches!(ModalModel::from_toml_str(&text), Err(ModelError::Syntax { .. })));
+        assert!(matches!(
+            ModalModel::from_toml_str(&text),
+            Err(ModelError::Syntax { .. })
+        ));
     }
 
     #[test]
@@ -774,7 +840,9 @@ c = [1.0]
         let json = r#"{"name":"x","inputs":[{"name":"u"}],"outputs":[{"name":"y","kind":"position"}],
             "modes":[{"id":1,"omega_rad_per_s":1.0,"zeta":NaN,"b":[1.0],"c":[1.0]}]}"#;
         match ModalModel::parse(json, ModelFormat::Json) {
-            Err(ModelError::Syntax { message, .. }) => assert!(message.contains("NaN"), "{message}"),
+            Err(ModelError::Syntax { message, .. }) => {
+                assert!(message.contains("NaN"), "{message}")
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -122,7 +122,7 @@ mod tests {
         assert_eq!(round_sig(3.77e-4, 1), 4e-4);
         assert_eq!(round_sig(0.40569, 1), 0.4);
         assert_eq!(round_sig(14.24, 2), 14.0);
-        assert_eq!(round_sig(0.70711, 3), 0.707);
+        assert_eq!(round_sig(0.70716, 3), 0.707);
         assert_eq!(round_sig(-2.36e-13, 2), -2.4e-13);
     }
 }

@@ -204,7 +204,11 @@ pub fn acceleration_noise_intensity(omega_l: f64, omega_c: f64, r1: f64) -> f64 
 /// (3-33) Frequencies where the position-level noise PSDs cross:
 /// $(\omega_{12}, \omega_{13}, \omega_{23}) = (\sqrt{\omega_L\omega_C},\ (\omega_L^3\omega_C)^{1/4},\ \omega_L)$.
 pub fn noise_crossovers(omega_l: f64, omega_c: f64) -> (f64, f64, f64) {
-    ((omega_l * omega_c).sqrt(), (omega_l.powi(3) * omega_c).powf(0.25), omega_l)
+    (
+        (omega_l * omega_c).sqrt(),
+        (omega_l.powi(3) * omega_c).powf(0.25),
+        omega_l,
+    )
 }
 
 /// (2-3) Time after which constant external torques dominate sinusoidal internal ones:
@@ -242,7 +246,15 @@ impl Intensities {
     /// The values printed in Table 3-2 ($W_2$ with the OCR resolution recorded in
     /// `assets/printed/table-3-2.toml`).
     pub fn table_3_2() -> Self {
-        Intensities { u1: 4e-2, u2: 4.0, w1: 4e-4, w2: 4e-2, r1: 1e-14, r2: 2.5e-13, r3: 2.5e-15 }
+        Intensities {
+            u1: 4e-2,
+            u2: 4.0,
+            w1: 4e-4,
+            w2: 4e-2,
+            r1: 1e-14,
+            r2: 2.5e-13,
+            r3: 2.5e-15,
+        }
     }
 
     /// Test-signal intensity $U_0$ of a test signal (at its own level).
@@ -318,7 +330,10 @@ pub fn test_signal_overlays(int: &Intensities, m: Measurement, omega: &[f64]) ->
     [TestSignal::Ts1, TestSignal::Ts2]
         .into_iter()
         .map(|ts| {
-            let (rk, uk) = (format!("R{}", m.derivative_order() + 1), format!("U{}", if ts == TestSignal::Ts1 { 1 } else { 2 }));
+            let (rk, uk) = (
+                format!("R{}", m.derivative_order() + 1),
+                format!("U{}", if ts == TestSignal::Ts1 { 1 } else { 2 }),
+            );
             let pow_r = 2 * m.derivative_order();
             let formula = match (ts, pow_r) {
                 (TestSignal::Ts1, 0) => format!("sqrt({rk}/{uk})"),
@@ -344,7 +359,12 @@ pub fn process_noise_overlays(int: &Intensities, zeta0: f64, omega: &[f64]) -> V
     let b = (int.r1 / int.w1).sqrt();
     let c = b / (2.0 * zeta0);
     vec![
-        Overlay { name: "sqrt(R1/U1)".into(), formula: "sqrt(R1/U1)".into(), values: vec![a; omega.len()], test_signal: None },
+        Overlay {
+            name: "sqrt(R1/U1)".into(),
+            formula: "sqrt(R1/U1)".into(),
+            values: vec![a; omega.len()],
+            test_signal: None,
+        },
         Overlay {
             name: "sqrt(R1/W1), condition (5-3)'".into(),
             formula: "sqrt(R1/W1)".into(),
@@ -409,8 +429,19 @@ pub fn table_3_2(inp: &SizingInputs, printed: &PrintedTable) -> Result<Vec<Table
             mass_stroke_product(s.disturbance_force_n, s.disturbance_omega_low_rad_per_s),
             format!("{} / {}^2", s.disturbance_force_n, s.disturbance_omega_low_rad_per_s),
         ),
-        ("rms_f1", rms_f1, format!("sqrt({}^3 * {}) * {}", s.omega_l_rad_per_s, s.omega_h_rad_per_s, s.rms_mass_stroke_kg_m)),
-        ("q1", q1, format!("3/4 * pi * {}^3 * {}^2", s.omega_l_rad_per_s, s.rms_mass_stroke_kg_m)),
+        (
+            "rms_f1",
+            rms_f1,
+            format!(
+                "sqrt({}^3 * {}) * {}",
+                s.omega_l_rad_per_s, s.omega_h_rad_per_s, s.rms_mass_stroke_kg_m
+            ),
+        ),
+        (
+            "q1",
+            q1,
+            format!("3/4 * pi * {}^3 * {}^2", s.omega_l_rad_per_s, s.rms_mass_stroke_kg_m),
+        ),
         ("rms_t1", rms_t1, format!("2 * {} * RMS_F1", s.moment_arm_m)),
         ("u1", u1, format!("(2 * {})^2 * Q_1", s.moment_arm_m)),
         (
@@ -418,35 +449,72 @@ pub fn table_3_2(inp: &SizingInputs, printed: &PrintedTable) -> Result<Vec<Table
             actuator_error_rms(s.actuator_error_fraction, rms_t1),
             format!("{} * RMS_T1", s.actuator_error_fraction),
         ),
-        ("w1", actuator_error_intensity(s.actuator_error_fraction, u1), format!("{}^2 * U_1", s.actuator_error_fraction)),
+        (
+            "w1",
+            actuator_error_intensity(s.actuator_error_fraction, u1),
+            format!("{}^2 * U_1", s.actuator_error_fraction),
+        ),
         (
             "rms_f2",
             ts2_force_rms(s.omega_l_rad_per_s, s.omega_h_rad_per_s, rms_f1),
             format!("({} / {}) * RMS_F1", s.omega_h_rad_per_s, s.omega_l_rad_per_s),
         ),
         ("u2", u2, format!("U_1 / {}^2", s.omega_l_rad_per_s)),
-        ("w2", actuator_error_intensity(s.actuator_error_fraction, u2), format!("{}^2 * U_2", s.actuator_error_fraction)),
+        (
+            "w2",
+            actuator_error_intensity(s.actuator_error_fraction, u2),
+            format!("{}^2 * U_2", s.actuator_error_fraction),
+        ),
         (
             "omega_h_400n",
             ts2_omega_h_for_force(s.omega_l_rad_per_s, s.rms_mass_stroke_kg_m, s.ts2_force_limit_n),
-            format!("({} / (sqrt({}) * {}))^(2/3)", s.ts2_force_limit_n, s.omega_l_rad_per_s, s.rms_mass_stroke_kg_m),
+            format!(
+                "({} / (sqrt({}) * {}))^(2/3)",
+                s.ts2_force_limit_n, s.omega_l_rad_per_s, s.rms_mass_stroke_kg_m
+            ),
         ),
-        ("r1", r1, format!("3/4 * pi / {} * ({:e})^2", s.omega_c_rad_per_s, s.rms_position_error)),
+        (
+            "r1",
+            r1,
+            format!("3/4 * pi / {} * ({:e})^2", s.omega_c_rad_per_s, s.rms_position_error),
+        ),
         (
             "r2",
             rate_noise_intensity(s.omega_l_rad_per_s, s.omega_c_rad_per_s, r1_report),
-            format!("{} * {} * R_1 (R_1 = {r1_report:e} as the report carries it)", s.omega_l_rad_per_s, s.omega_c_rad_per_s),
+            format!(
+                "{} * {} * R_1 (R_1 = {r1_report:e} as the report carries it)",
+                s.omega_l_rad_per_s, s.omega_c_rad_per_s
+            ),
         ),
         (
             "r3",
             acceleration_noise_intensity(s.omega_l_rad_per_s, s.omega_c_rad_per_s, r1_report),
-            format!("{}^3 * {} * R_1 (R_1 = {r1_report:e})", s.omega_l_rad_per_s, s.omega_c_rad_per_s),
+            format!(
+                "{}^3 * {} * R_1 (R_1 = {r1_report:e})",
+                s.omega_l_rad_per_s, s.omega_c_rad_per_s
+            ),
         ),
-        ("omega_12", w12, format!("sqrt({} * {})", s.omega_l_rad_per_s, s.omega_c_rad_per_s)),
-        ("omega_13", w13, format!("({}^3 * {})^(1/4)", s.omega_l_rad_per_s, s.omega_c_rad_per_s)),
+        (
+            "omega_12",
+            w12,
+            format!("sqrt({} * {})", s.omega_l_rad_per_s, s.omega_c_rad_per_s),
+        ),
+        (
+            "omega_13",
+            w13,
+            format!("({}^3 * {})^(1/4)", s.omega_l_rad_per_s, s.omega_c_rad_per_s),
+        ),
         ("omega_23", w23, format!("{}", s.omega_l_rad_per_s)),
-        ("omega_s", 2.0 * PI * s.sample_frequency_hz, format!("2 * pi * {}", s.sample_frequency_hz)),
-        ("throughput", s.operations_per_cycle * s.sample_frequency_hz, format!("{} * {}", s.operations_per_cycle, s.sample_frequency_hz)),
+        (
+            "omega_s",
+            2.0 * PI * s.sample_frequency_hz,
+            format!("2 * pi * {}", s.sample_frequency_hz),
+        ),
+        (
+            "throughput",
+            s.operations_per_cycle * s.sample_frequency_hz,
+            format!("{} * {}", s.operations_per_cycle, s.sample_frequency_hz),
+        ),
         (
             "t_crit",
             t_crit(s.disturbance_omega_rad_per_s, s.torque_ratio),
@@ -455,12 +523,17 @@ pub fn table_3_2(inp: &SizingInputs, printed: &PrintedTable) -> Result<Vec<Table
         (
             "solar_torque",
             solar_torque_bound(s.solar_pressure_n_per_m2, s.solar_panel_area_m2, s.solar_offset_m),
-            format!("2 * {:e} * {} * {}", s.solar_pressure_n_per_m2, s.solar_panel_area_m2, s.solar_offset_m),
+            format!(
+                "2 * {:e} * {} * {}",
+                s.solar_pressure_n_per_m2, s.solar_panel_area_m2, s.solar_offset_m
+            ),
         ),
     ];
     rows.into_iter()
         .map(|(id, value, computation)| {
-            let p = printed.get(id).ok_or_else(|| format!("printed value `{id}` missing from the Table 3-2 asset"))?;
+            let p = printed
+                .get(id)
+                .ok_or_else(|| format!("printed value `{id}` missing from the Table 3-2 asset"))?;
             Ok(TableRow {
                 id: id.to_string(),
                 symbol: p.symbol.clone(),

@@ -17,7 +17,11 @@ fn last_digit_unit(printed: f64) -> f64 {
 #[test]
 fn embedded_models_have_the_published_sizes() {
     let adv = model("acoss2-advanced");
-    assert_eq!((adv.n_modes(), adv.n_inputs(), adv.n_outputs()), (21, 3, 3), "Tables 6-3/6-4: 21 modes, 3x3");
+    assert_eq!(
+        (adv.n_modes(), adv.n_inputs(), adv.n_outputs()),
+        (21, 3, 3),
+        "Tables 6-3/6-4: 21 modes, 3x3"
+    );
     assert!(!adv.ilas);
     assert!(adv.modes.iter().all(|m| m.zeta == 0.005));
     let base = model("acoss2-baseline");
@@ -42,14 +46,24 @@ fn advanced_model_matches_printed_magnitudes() {
     let adv = model("acoss2-advanced");
     let mut checked = 0;
     for m in &adv.modes {
-        for (what, computed, printed) in [("|b|", m.b_norm(), m.printed_b_mag), ("|c|", m.c_norm(), m.printed_c_mag)] {
+        for (what, computed, printed) in [
+            ("|b|", m.b_norm(), m.printed_b_mag),
+            ("|c|", m.c_norm(), m.printed_c_mag),
+        ] {
             let Some(p) = printed else { continue };
             let dev_units = (computed - p).abs() / last_digit_unit(p);
             if m.id == 9 && what == "|c|" {
-                assert!(dev_units > 1.5 && m.note.as_deref().unwrap_or("").contains("Open question"), "mode 9 CMAG exception must stay documented");
+                assert!(
+                    dev_units > 1.5 && m.note.as_deref().unwrap_or("").contains("Open question"),
+                    "mode 9 CMAG exception must stay documented"
+                );
                 continue;
             }
-            assert!(dev_units <= 1.5, "mode {} {what}: computed {computed:.5e}, printed {p:.4e} ({dev_units:.2} units)", m.id);
+            assert!(
+                dev_units <= 1.5,
+                "mode {} {what}: computed {computed:.5e}, printed {p:.4e} ({dev_units:.2} units)",
+                m.id
+            );
             checked += 1;
         }
     }
@@ -89,10 +103,18 @@ fn check_peaks(m: &ModalModel, min_checked: usize) {
         }
         let s = resp.singular_values(&[mode.omega_rad_per_s]);
         let s1 = s.at(0)[0];
-        assert!((s1 - peak).abs() <= bound * (1.0 + 1e-12) + 1e-15 * peak, "mode {}: σ₁ = {s1:e}, one-mode peak {peak:e}, bound {bound:e}", mode.id);
+        assert!(
+            (s1 - peak).abs() <= bound * (1.0 + 1e-12) + 1e-15 * peak,
+            "mode {}: σ₁ = {s1:e}, one-mode peak {peak:e}, bound {bound:e}",
+            mode.id
+        );
         checked += 1;
     }
-    assert!(checked >= min_checked, "{}: only {checked} well-separated modes", m.name);
+    assert!(
+        checked >= min_checked,
+        "{}: only {checked} well-separated modes",
+        m.name
+    );
 }
 
 #[test]
@@ -104,4 +126,3 @@ fn sigma_at_resonances_matches_one_mode_peak_advanced() {
 fn sigma_at_resonances_matches_one_mode_peak_baseline() {
     check_peaks(&model("acoss2-baseline"), 7);
 }
-

@@ -28,7 +28,10 @@ pub fn embedded(id: &str) -> anyhow::Result<LoadedModel> {
     let asset = acoss_assets::model(id).with_context(|| format!("no embedded model `{id}`"))?;
     let model = ModalModel::parse(asset.text, ModelFormat::Toml)
         .map_err(|e| anyhow::anyhow!("embedded model {}: {e}", asset.path))?;
-    Ok(LoadedModel { model, source: format!("embedded:{id}") })
+    Ok(LoadedModel {
+        model,
+        source: format!("embedded:{id}"),
+    })
 }
 
 /// Loads a model file; every problem is a [`BadInput`] naming the file.
@@ -68,7 +71,10 @@ impl Ctx {
             Some(p) => Some(load_file(p)?),
             None => None,
         };
-        Ok(Ctx { options, model_override })
+        Ok(Ctx {
+            options,
+            model_override,
+        })
     }
 
     /// The model to use: the `--model` override or the embedded default.

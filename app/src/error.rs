@@ -26,10 +26,17 @@ pub fn bad_input<T>(msg: impl Into<String>) -> anyhow::Result<T> {
 
 /// Exit code for an error.
 pub fn exit_code(e: &anyhow::Error) -> i32 {
-    if e.chain().any(|c| c.downcast_ref::<BadInput>().is_some()) { 2 } else { 1 }
+    if e.chain().any(|c| c.downcast_ref::<BadInput>().is_some()) {
+        2
+    } else {
+        1
+    }
 }
 
 /// Whether the error is a closed output pipe (`acoss list | head`): not a failure.
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }

@@ -18,7 +18,11 @@ use std::io::Write;
 
 /// Runs the process's command line and returns its exit code.
 pub fn main_with_exit_code() -> i32 {
-    run_args(std::env::args_os(), &mut std::io::stdout().lock(), &mut std::io::stderr())
+    run_args(
+        std::env::args_os(),
+        &mut std::io::stdout().lock(),
+        &mut std::io::stderr(),
+    )
 }
 
 /// Parses `args` (including the program name), runs the command with its normal output
@@ -36,7 +40,11 @@ where
             // Help and version go to `out` with exit 0; usage errors to `err` with exit 2.
             let code = e.exit_code();
             let text = e.render().ansi().to_string();
-            let _ = if code == 0 { write!(out, "{text}") } else { write!(err, "{text}") };
+            let _ = if code == 0 {
+                write!(out, "{text}")
+            } else {
+                write!(err, "{text}")
+            };
             return code;
         }
     };
@@ -49,7 +57,10 @@ where
             error::exit_code(&e)
         }
         Err(_) => {
-            let _ = writeln!(err, "error: internal failure (a bug in acoss); please report the command that caused it");
+            let _ = writeln!(
+                err,
+                "error: internal failure (a bug in acoss); please report the command that caused it"
+            );
             1
         }
     }

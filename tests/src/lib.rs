@@ -22,7 +22,11 @@ pub fn acoss(args: &[&str]) -> RunOutput {
     let mut full = vec!["acoss"];
     full.extend_from_slice(args);
     let code = acoss::run_args(full, &mut out, &mut err);
-    RunOutput { code, stdout: String::from_utf8_lossy(&out).into_owned(), stderr: String::from_utf8_lossy(&err).into_owned() }
+    RunOutput {
+        code,
+        stdout: String::from_utf8_lossy(&out).into_owned(),
+        stderr: String::from_utf8_lossy(&err).into_owned(),
+    }
 }
 
 /// Runs `acoss run <id> --out <dir>` and returns the JSON record.
@@ -40,5 +44,9 @@ pub fn num(v: &serde_json::Value) -> f64 {
 
 /// A JSON array of integers.
 pub fn ids(v: &serde_json::Value) -> Vec<u64> {
-    v.as_array().unwrap_or_else(|| panic!("not an array: {v}")).iter().map(|x| x.as_u64().expect("integer")).collect()
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_u64().expect("integer"))
+        .collect()
 }

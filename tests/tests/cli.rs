@@ -37,7 +37,10 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 fn assert_rejected(text: &str, field: &str) {
     let dir = tempfile::tempdir().unwrap();
     let f = write(dir.path(), "bad.toml", text);
-    for args in [vec!["model", "show", &f], vec!["run", "fig-2-11", "--model", &f, "--out", dir.path().to_str().unwrap()]] {
+    for args in [
+        vec!["model", "show", &f],
+        vec!["run", "fig-2-11", "--model", &f, "--out", dir.path().to_str().unwrap()],
+    ] {
         let r = acoss(&args);
         assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
         assert!(r.stderr.contains(&f), "file not named: {}", r.stderr);
@@ -56,7 +59,8 @@ fn good_model_runs() {
     assert!(r.stdout.contains("2 modes"));
     let r = acoss(&["run", "fig-2-11", "--model", &f, "--out", dir.path().to_str().unwrap()]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("fig-2-11.json")).unwrap()).unwrap();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fig-2-11.json")).unwrap()).unwrap();
     assert_eq!(j["model"]["source"], f.as_str());
 }
 
@@ -82,7 +86,10 @@ fn nan_value() {
 
 #[test]
 fn negative_frequency() {
-    assert_rejected(&GOOD.replace("omega_rad_per_s = 3.0", "omega_rad_per_s = -3.0"), "modes[1] (id 2).omega_rad_per_s");
+    assert_rejected(
+        &GOOD.replace("omega_rad_per_s = 3.0", "omega_rad_per_s = -3.0"),
+        "modes[1] (id 2).omega_rad_per_s",
+    );
 }
 
 #[test]
@@ -98,7 +105,11 @@ fn wrong_type() {
 #[test]
 fn json_model_with_nan() {
     let dir = tempfile::tempdir().unwrap();
-    let f = write(dir.path(), "bad.json", r#"{"name":"x","inputs":[{"name":"u"}],"outputs":[{"name":"y","kind":"position"}],"modes":[{"id":1,"omega_rad_per_s":1.0,"zeta":NaN,"b":[1.0],"c":[1.0]}]}"#);
+    let f = write(
+        dir.path(),
+        "bad.json",
+        r#"{"name":"x","inputs":[{"name":"u"}],"outputs":[{"name":"y","kind":"position"}],"modes":[{"id":1,"omega_rad_per_s":1.0,"zeta":NaN,"b":[1.0],"c":[1.0]}]}"#,
+    );
     let r = acoss(&["model", "show", &f]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains(&f) && r.stderr.contains("NaN"), "{}", r.stderr);
@@ -159,4 +170,16 @@ fn list_and_help() {
     assert!(r.stdout.contains("reproduce"));
     let r = acoss(&["frobnicate"]);
     assert_eq!(r.code, 2);
+}
+
+#[test]
+fn readme_reproduction_table_matches_catalogue() {
+    // The README's reproduction table is `acoss list --format md`, verbatim.
+    let r = acoss(&["list", "--format", "md"]);
+    assert_eq!(r.code, 0);
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    assert!(
+        readme.contains(r.stdout.trim_end()),
+        "README reproduction table is out of date; paste `acoss list --format md`"
+    );
 }

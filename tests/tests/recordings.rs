@@ -23,17 +23,28 @@ fn sigma_recording_has_blueprint_and_named_curves() {
         "/panels/sigma/legend/labels",
         "/panels/sigma/markers/labels",
     ] {
-        assert!(s.entities.contains_key(e), "missing {e}: {:?}", s.entities.keys().collect::<Vec<_>>());
+        assert!(
+            s.entities.contains_key(e),
+            "missing {e}: {:?}",
+            s.entities.keys().collect::<Vec<_>>()
+        );
     }
     assert!(s.entities["/description"].iter().any(|c| c.contains("text")));
     // The blueprint frames the 2-D view (VisualBounds2D) and holds a text view.
-    let bp: Vec<String> = s.blueprint_entities.iter().flat_map(|(k, v)| v.iter().map(move |c| format!("{k} {c}"))).collect();
+    let bp: Vec<String> = s
+        .blueprint_entities
+        .iter()
+        .flat_map(|(k, v)| v.iter().map(move |c| format!("{k} {c}")))
+        .collect();
     assert!(bp.iter().any(|x| x.contains("VisualBounds2D")), "{bp:?}");
     assert!(bp.iter().any(|x| x.contains("viewport")));
     // CSV: x column with unit, one column per curve, one row per grid point.
     let csv = std::fs::read_to_string(dir.path().join("fig-3-8.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert_eq!(header, "omega_rad_per_s,sigma_1_db,sigma_2_db,sigma_3_db,sqrt_r_over_u_ts1_db,sqrt_r_over_u_ts2_db");
+    assert_eq!(
+        header,
+        "omega_rad_per_s,sigma_1_db,sigma_2_db,sigma_3_db,sqrt_r_over_u_ts1_db,sqrt_r_over_u_ts2_db"
+    );
     let n = j["inputs"]["grid"]["n_total_with_mode_frequencies"].as_u64().unwrap() as usize;
     assert_eq!(csv.lines().count(), n + 1);
     // PNG decodes and is the documented size.
@@ -77,7 +88,11 @@ fn reproduce_writes_every_runnable_id() {
     for line in list.stdout.lines().filter(|l| !l.contains("not possible")) {
         let id = line.split_whitespace().next().unwrap();
         let kind = line.split_whitespace().nth(1).unwrap();
-        let exts: &[&str] = if kind == "figure" { &["rrd", "png", "csv", "json"] } else { &["md", "csv", "json"] };
+        let exts: &[&str] = if kind == "figure" {
+            &["rrd", "png", "csv", "json"]
+        } else {
+            &["md", "csv", "json"]
+        };
         for ext in exts {
             assert!(dir.path().join(format!("{id}.{ext}")).exists(), "{id}.{ext} missing");
         }

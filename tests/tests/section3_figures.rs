@@ -49,7 +49,11 @@ fn fig_5_1_filter_conditions_match_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let j = run_json("fig-5-1", dir.path());
     let c = &j["comparison"][0];
-    assert_eq!(ids(&c["acoss_intermediate"]), vec![9, 14, 15, 22, 23, 24], "the first six modes");
+    assert_eq!(
+        ids(&c["acoss_intermediate"]),
+        vec![9, 14, 15, 22, 23, 24],
+        "the first six modes"
+    );
     assert_eq!(ids(&c["acoss_satisfy_5_5"]), Vec::<u64>::new(), "none satisfy (5-5)'");
     // The last four modes by frequency (26, 29, 33, 36) satisfy (5-3)'. acoss also finds
     // mode 10 below the line: its peak (-116.8 dB) sits 0.08 rad/s above mode 9's, on its
@@ -110,7 +114,11 @@ fn fig_2_8_ilas_phase_is_confined() {
     }
     // The axis grouping of Tables 6-1a/b/c decides which modes show in each channel.
     let j = run_json("fig-2-8a", dir.path());
-    assert_eq!(ids(&j["modes_marked"]), vec![9, 10, 11, 16, 22, 26, 29], "roll modes of Table 6-1a");
+    assert_eq!(
+        ids(&j["modes_marked"]),
+        vec![9, 10, 11, 16, 22, 26, 29],
+        "roll modes of Table 6-1a"
+    );
 }
 
 #[test]
@@ -126,19 +134,29 @@ fn rate_and_acceleration_overlays_cross_where_section_3_says() {
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let k = header.iter().position(|h| *h == name).unwrap();
-        lines.map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f[0].parse().unwrap(), f[k].parse().unwrap())
-        }).collect()
+        lines
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                (f[0].parse().unwrap(), f[k].parse().unwrap())
+            })
+            .collect()
     };
     let pos = col("fig-3-8", "sqrt_r_over_u_ts1_db");
     let rate = col("fig-3-12", "sqrt_r_over_u_ts1_db");
     let acc = col("fig-3-14", "sqrt_r_over_u_ts1_db");
     for ((p, r), a) in pos.iter().zip(&rate).zip(&acc) {
         let w = p.0;
-        if w > 5.0 * 1.001 { assert!(r.1 < p.1, "rate noise below position noise above 5 r/s (w = {w})"); }
-        if w < 5.0 / 1.001 { assert!(r.1 > p.1); }
-        if w > 0.7071 * 1.001 { assert!(a.1 < p.1); }
-        if w > 0.1 * 1.001 { assert!(a.1 < r.1, "acceleration below rate above ω23 = 0.1 r/s"); }
+        if w > 5.0 * 1.001 {
+            assert!(r.1 < p.1, "rate noise below position noise above 5 r/s (w = {w})");
+        }
+        if w < 5.0 / 1.001 {
+            assert!(r.1 > p.1);
+        }
+        if w > 0.25f64.powf(0.25) * 1.001 {
+            assert!(a.1 < p.1);
+        }
+        if w > 0.1 * 1.001 {
+            assert!(a.1 < r.1, "acceleration below rate above ω23 = 0.1 r/s");
+        }
     }
 }

@@ -13,7 +13,8 @@ use rerun::blueprint::components::{
 };
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    ContainerBlueprint, PanelBlueprint, TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint, VisualBounds2D,
+    ContainerBlueprint, PanelBlueprint, TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint,
+    VisualBounds2D,
 };
 use rerun::external::re_sdk_types::datatypes::{Range1D, Range2D};
 use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SerializedComponentBatch};
@@ -59,7 +60,13 @@ pub struct ViewSpec {
 impl ViewSpec {
     /// A view of `kind` showing everything below `origin`.
     pub fn new(kind: ViewKind, name: impl Into<String>, origin: impl Into<String>) -> Self {
-        ViewSpec { kind, name: name.into(), origin: origin.into(), bounds_2d: None, properties: Vec::new() }
+        ViewSpec {
+            kind,
+            name: name.into(),
+            origin: origin.into(),
+            bounds_2d: None,
+            properties: Vec::new(),
+        }
     }
 
     /// Sets the visible region of a 2-D view.
@@ -70,7 +77,8 @@ impl ViewSpec {
 
     /// Adds a view property archetype (e.g. `ScalarAxis`, `TimeAxis`).
     pub fn with_property(mut self, name: &str, archetype: &dyn AsComponents) -> Self {
-        self.properties.push((name.to_string(), archetype.as_serialized_batches()));
+        self.properties
+            .push((name.to_string(), archetype.as_serialized_batches()));
         self
     }
 }
@@ -97,19 +105,43 @@ pub enum Node {
 impl Node {
     /// Horizontal container with column shares.
     pub fn horizontal(children: Vec<Node>, shares: Vec<f32>) -> Self {
-        Node::Container { kind: ContainerKind::Horizontal, children, col_shares: shares, row_shares: vec![], grid_columns: None }
+        Node::Container {
+            kind: ContainerKind::Horizontal,
+            children,
+            col_shares: shares,
+            row_shares: vec![],
+            grid_columns: None,
+        }
     }
     /// Vertical container with row shares.
     pub fn vertical(children: Vec<Node>, shares: Vec<f32>) -> Self {
-        Node::Container { kind: ContainerKind::Vertical, children, col_shares: vec![], row_shares: shares, grid_columns: None }
+        Node::Container {
+            kind: ContainerKind::Vertical,
+            children,
+            col_shares: vec![],
+            row_shares: shares,
+            grid_columns: None,
+        }
     }
     /// Grid container.
     pub fn grid(children: Vec<Node>, columns: u32) -> Self {
-        Node::Container { kind: ContainerKind::Grid, children, col_shares: vec![], row_shares: vec![], grid_columns: Some(columns) }
+        Node::Container {
+            kind: ContainerKind::Grid,
+            children,
+            col_shares: vec![],
+            row_shares: vec![],
+            grid_columns: Some(columns),
+        }
     }
     /// Tabs container.
     pub fn tabs(children: Vec<Node>) -> Self {
-        Node::Container { kind: ContainerKind::Tabs, children, col_shares: vec![], row_shares: vec![], grid_columns: None }
+        Node::Container {
+            kind: ContainerKind::Tabs,
+            children,
+            col_shares: vec![],
+            row_shares: vec![],
+            grid_columns: None,
+        }
     }
 }
 
@@ -168,21 +200,34 @@ impl Writer<'_> {
             Node::View(v) => {
                 let id = self.next_id();
                 let path = format!("view/{id}");
-                self.rec.log(format!("{path}/ViewContents"), &ViewContents::new([QueryExpression("$origin/**".into())]))?;
+                self.rec.log(
+                    format!("{path}/ViewContents"),
+                    &ViewContents::new([QueryExpression("$origin/**".into())]),
+                )?;
                 let arch = ViewBlueprint::new(ViewClass(v.kind.class().into()))
                     .with_display_name(v.name.clone())
                     .with_space_origin(v.origin.clone());
                 self.rec.log(path.clone(), &arch)?;
                 if let Some((x0, x1, y0, y1)) = v.bounds_2d {
-                    let vb = VisualBounds2D::new(Range2D { x_range: Range1D([x0, x1]), y_range: Range1D([y0, y1]) });
+                    let vb = VisualBounds2D::new(Range2D {
+                        x_range: Range1D([x0, x1]),
+                        y_range: Range1D([y0, y1]),
+                    });
                     self.rec.log(format!("{path}/VisualBounds2D"), &vb)?;
                 }
                 for (name, batches) in &v.properties {
-                    self.rec.log_serialized_batches(format!("{path}/{name}"), false, batches.iter().cloned())?;
+                    self.rec
+                        .log_serialized_batches(format!("{path}/{name}"), false, batches.iter().cloned())?;
                 }
                 Ok(path)
             }
-            Node::Container { kind, children, col_shares, row_shares, grid_columns } => {
+            Node::Container {
+                kind,
+                children,
+                col_shares,
+                row_shares,
+                grid_columns,
+            } => {
                 let mut child_paths = Vec::new();
                 for c in children {
                     child_paths.push(self.log_node(c)?);
@@ -213,13 +258,21 @@ pub fn send(rec: &RecordingStream, seed: &str, spec: &BlueprintSpec) -> Result<(
     send_inner(rec, seed, spec).map_err(|e| e.to_string())?
 }
 
-fn send_inner(rec: &RecordingStream, seed: &str, spec: &BlueprintSpec) -> rerun::RecordingStreamResult<Result<(), String>> {
+fn send_inner(
+    rec: &RecordingStream,
+    seed: &str,
+    spec: &BlueprintSpec,
+) -> rerun::RecordingStreamResult<Result<(), String>> {
     let (bp, storage) = RecordingStreamBuilder::new("acoss")
         .recording_id(format!("{seed}-blueprint"))
         .blueprint()
         .memory()?;
     bp.set_time_sequence("blueprint", 0);
-    let mut w = Writer { rec: &bp, seed, counter: 0 };
+    let mut w = Writer {
+        rec: &bp,
+        seed,
+        counter: 0,
+    };
     let root_path_or_id = w.log_node(&spec.root)?;
     // The root must be a container; wrap a lone view in tabs.
     let root_id = match &spec.root {
@@ -228,7 +281,8 @@ fn send_inner(rec: &RecordingStream, seed: &str, spec: &BlueprintSpec) -> rerun:
             let id = w.next_id();
             bp.log(
                 format!("container/{id}"),
-                &ContainerBlueprint::new(ContainerKind::Tabs).with_contents([IncludedContent(root_path_or_id.as_str().into())]),
+                &ContainerBlueprint::new(ContainerKind::Tabs)
+                    .with_contents([IncludedContent(root_path_or_id.as_str().into())]),
             )?;
             id
         }
@@ -239,12 +293,19 @@ fn send_inner(rec: &RecordingStream, seed: &str, spec: &BlueprintSpec) -> rerun:
     };
     bp.log(
         "viewport",
-        &ViewportBlueprint::new().with_root_container(RootContainer(uuid.into())).with_auto_layout(false).with_auto_views(false),
+        &ViewportBlueprint::new()
+            .with_root_container(RootContainer(uuid.into()))
+            .with_auto_layout(false)
+            .with_auto_views(false),
     )?;
     let collapsed = PanelState::Collapsed;
     bp.log("blueprint_panel", &PanelBlueprint::new().with_state(collapsed))?;
     bp.log("selection_panel", &PanelBlueprint::new().with_state(collapsed))?;
-    let mut tp = TimePanelBlueprint::new().with_state(if spec.time_panel.expanded { PanelState::Expanded } else { collapsed });
+    let mut tp = TimePanelBlueprint::new().with_state(if spec.time_panel.expanded {
+        PanelState::Expanded
+    } else {
+        collapsed
+    });
     if let Some(t) = &spec.time_panel.timeline {
         tp = tp.with_timeline(rerun::blueprint::components::TimelineName(t.as_str().into()));
     }
@@ -261,7 +322,14 @@ fn send_inner(rec: &RecordingStream, seed: &str, spec: &BlueprintSpec) -> rerun:
     }) else {
         return Ok(Err("blueprint stream has no store info".into()));
     };
-    rec.send_blueprint(msgs, BlueprintActivationCommand { blueprint_id, make_active: true, make_default: true });
+    rec.send_blueprint(
+        msgs,
+        BlueprintActivationCommand {
+            blueprint_id,
+            make_active: true,
+            make_default: true,
+        },
+    );
     Ok(Ok(()))
 }
 

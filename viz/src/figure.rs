@@ -57,7 +57,11 @@ impl Axis {
 
     /// "label (unit)".
     pub fn title(&self) -> String {
-        if self.unit.is_empty() { self.label.clone() } else { format!("{} ({})", self.label, self.unit) }
+        if self.unit.is_empty() {
+            self.label.clone()
+        } else {
+            format!("{} ({})", self.label, self.unit)
+        }
     }
 }
 
@@ -88,11 +92,19 @@ pub struct Style {
 impl Style {
     /// Solid line of a palette colour.
     pub fn solid(k: usize) -> Self {
-        Style { color: palette(k), dash: Dash::Solid, width: 1.5 }
+        Style {
+            color: palette(k),
+            dash: Dash::Solid,
+            width: 1.5,
+        }
     }
     /// Reference line: dark, dashed or otherwise patterned.
     pub fn reference(dash: Dash, color: [u8; 3]) -> Self {
-        Style { color, dash, width: 1.8 }
+        Style {
+            color,
+            dash,
+            width: 1.8,
+        }
     }
 }
 

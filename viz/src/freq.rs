@@ -39,8 +39,16 @@ pub fn mode_markers(model: &ModalModel, omega: &[f64], top_db: &[f64]) -> Vec<Ma
         .iter()
         .filter_map(|m| {
             let i = omega.iter().position(|w| *w == m.omega_rad_per_s)?;
-            let label = if m.isolator { format!("{}x", m.id) } else { m.id.to_string() };
-            Some(Marker { x: m.omega_rad_per_s, y: top_db[i], label })
+            let label = if m.isolator {
+                format!("{}x", m.id)
+            } else {
+                m.id.to_string()
+            };
+            Some(Marker {
+                x: m.omega_rad_per_s,
+                y: top_db[i],
+                label,
+            })
         })
         .collect()
 }
@@ -100,7 +108,13 @@ impl SigmaFigure<'_> {
             panels: vec![Panel {
                 name: "sigma".into(),
                 title: "singular values of G(jω)".into(),
-                y_axis: Axis::linear(&self.y_label, &format!("dB re 1 {}", self.gain_unit), self.y_range_db, 20.0, "db"),
+                y_axis: Axis::linear(
+                    &self.y_label,
+                    &format!("dB re 1 {}", self.gain_unit),
+                    self.y_range_db,
+                    20.0,
+                    "db",
+                ),
                 series,
                 markers,
             }],
@@ -118,7 +132,7 @@ pub struct BodeFigure<'a> {
     pub description_md: String,
     /// Channels: (legend name, CSV stem, response).
     pub channels: Vec<(String, String, &'a Bode)>,
-    /// Model for mode markers on the magnitude panel (markers use the first channel).
+    /// Model for mode markers on the magnitude panel (placed on the highest channel).
     pub model: &'a ModalModel,
     /// Magnitude range (dB).
     pub mag_range_db: (f64, f64),
@@ -135,10 +149,29 @@ impl BodeFigure<'_> {
         let mut mag = Vec::new();
         let mut ph = Vec::new();
         for (k, (name, stem, b)) in self.channels.iter().enumerate() {
-            mag.push(Series { name: name.clone(), csv_name: format!("{stem}_magnitude_db"), y: b.magnitude_db.clone(), style: Style::solid(k) });
-            ph.push(Series { name: name.clone(), csv_name: format!("{stem}_phase_deg"), y: b.phase_deg.clone(), style: Style::solid(k) });
+            mag.push(Series {
+                name: name.clone(),
+                csv_name: format!("{stem}_magnitude_db"),
+                y: b.magnitude_db.clone(),
+                style: Style::solid(k),
+            });
+            ph.push(Series {
+                name: name.clone(),
+                csv_name: format!("{stem}_phase_deg"),
+                y: b.phase_deg.clone(),
+                style: Style::solid(k),
+            });
         }
-        let markers = mode_markers(self.model, &omega, &self.channels[0].2.magnitude_db);
+        // Markers sit on the highest channel at each mode frequency.
+        let top: Vec<f64> = (0..omega.len())
+            .map(|i| {
+                self.channels
+                    .iter()
+                    .map(|c| c.2.magnitude_db[i])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
+        let markers = mode_markers(self.model, &omega, &top);
         let range = (omega[0], *omega.last().unwrap_or(&omega[0]));
         Figure {
             id: self.id.to_string(),
@@ -150,7 +183,13 @@ impl BodeFigure<'_> {
                 Panel {
                     name: "magnitude".into(),
                     title: "magnitude".into(),
-                    y_axis: Axis::linear("magnitude", &format!("dB re 1 {}", self.gain_unit), self.mag_range_db, 20.0, "db"),
+                    y_axis: Axis::linear(
+                        "magnitude",
+                        &format!("dB re 1 {}", self.gain_unit),
+                        self.mag_range_db,
+                        20.0,
+                        "db",
+                    ),
                     series: mag,
                     markers,
                 },

@@ -47,7 +47,10 @@ pub fn figure_outputs(dir: &Path, fig: &Figure, json: &serde_json::Value) -> Res
     fig.validate().map_err(VizError::Figure)?;
     let mut out = Outputs::new();
     out.add(dir.join(format!("{}.rrd", fig.id)), rrd::figure_rrd(fig)?);
-    out.add(dir.join(format!("{}.png", fig.id)), png::figure_png(fig, PNG_WIDTH, PNG_PANEL_HEIGHT)?);
+    out.add(
+        dir.join(format!("{}.png", fig.id)),
+        png::figure_png(fig, PNG_WIDTH, PNG_PANEL_HEIGHT)?,
+    );
     out.add(dir.join(format!("{}.csv", fig.id)), csv::figure_csv(fig).into_bytes());
     out.add(dir.join(format!("{}.json", fig.id)), json_bytes(&fig.id, json)?);
     Ok(out)

@@ -3,8 +3,8 @@
 
 use crate::figure::{Axis, Dash, Figure, Panel, Scale, Series};
 use plotters::coord::Shift;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::Once;
 
 static FONT: Once = Once::new();
@@ -36,7 +36,8 @@ pub fn encode_png(id: &str, width: u32, height: u32, rgb: Vec<u8>) -> Result<Vec
     let img = image::RgbImage::from_raw(width, height, rgb)
         .ok_or_else(|| PngError::Encode(id.into(), "buffer size mismatch".into()))?;
     let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| PngError::Encode(id.into(), e.to_string()))?;
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| PngError::Encode(id.into(), e.to_string()))?;
     Ok(out.into_inner())
 }
 
@@ -97,7 +98,9 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
         .y_label_area_size(70);
     match fig.x_axis.scale {
         Scale::Log10 => {
-            let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1).map_err(draw_err(id))?;
+            let mut chart = builder
+                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                .map_err(draw_err(id))?;
             let ystep = panel.y_axis.tick_step.unwrap_or((y1 - y0) / 10.0);
             let ny = ((y1 - y0) / ystep).round() as usize + 1;
             chart
@@ -118,7 +121,9 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
             }
             for m in &panel.markers {
                 if m.x >= x0 && m.x <= x1 && m.y >= y0 && m.y <= y1 {
-                    chart.draw_series(std::iter::once(marker_text(m))).map_err(draw_err(id))?;
+                    chart
+                        .draw_series(std::iter::once(marker_text(m)))
+                        .map_err(draw_err(id))?;
                 }
             }
             chart
@@ -147,7 +152,9 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
             }
             for m in &panel.markers {
                 if m.x >= x0 && m.x <= x1 && m.y >= y0 && m.y <= y1 {
-                    chart.draw_series(std::iter::once(marker_text(m))).map_err(draw_err(id))?;
+                    chart
+                        .draw_series(std::iter::once(marker_text(m)))
+                        .map_err(draw_err(id))?;
                 }
             }
             chart
@@ -181,7 +188,11 @@ where
 {
     let color = RGBColor(s.style.color[0], s.style.color[1], s.style.color[2]);
     let width = s.style.width.round().max(1.0) as u32;
-    let style = ShapeStyle { color: color.to_rgba(), filled: false, stroke_width: width };
+    let style = ShapeStyle {
+        color: color.to_rgba(),
+        filled: false,
+        stroke_width: width,
+    };
     let dash: Option<(i32, i32)> = match s.style.dash {
         Dash::Solid => None,
         Dash::Dashed => Some((10, 6)),
@@ -193,17 +204,20 @@ where
     for seg in segs {
         let anno = match dash {
             None => chart.draw_series(LineSeries::new(seg, style)).map_err(draw_err(id))?,
-            Some((a, b)) => chart.draw_series(DashedLineSeries::new(seg, a, b, style)).map_err(draw_err(id))?,
+            Some((a, b)) => chart
+                .draw_series(DashedLineSeries::new(seg, a, b, style))
+                .map_err(draw_err(id))?,
         };
         if first {
             let name = s.name.clone();
             match dash {
                 None => {
-                    anno.label(name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], style));
+                    anno.label(name)
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], style));
                 }
                 Some((a, b)) => {
                     anno.label(name).legend(move |(x, y)| {
-                        plotters::element::DashedPathElement::new(vec![(x, y), (x + 28, y)].into_iter(), a.min(8), b.min(4), style)
+                        plotters::element::DashedPathElement::new(vec![(x, y), (x + 28, y)], a.min(8), b.min(4), style)
                     });
                 }
             }

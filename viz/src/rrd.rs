@@ -14,8 +14,8 @@
 //! The recording is encoded in memory and returned as bytes, so the caller writes it
 //! atomically.
 
-use crate::figure::{Dash, Figure, Panel, Scale, Series};
 use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
+use crate::figure::{Dash, Figure, Panel, Scale, Series};
 use rerun::{Color, Image, LineStrips2D, Points2D, Radius, RecordingStreamBuilder, TextDocument, Transform3D};
 
 /// Plot-frame width in scene units.
@@ -52,7 +52,11 @@ pub struct FrameMap {
 
 impl FrameMap {
     fn new(fig: &Figure, panel: &Panel) -> Self {
-        FrameMap { x_scale: fig.x_axis.scale, x_range: fig.x_axis.range, y_range: panel.y_axis.range }
+        FrameMap {
+            x_scale: fig.x_axis.scale,
+            x_range: fig.x_axis.range,
+            y_range: panel.y_axis.range,
+        }
     }
 
     /// Frame x of a data x.
@@ -187,9 +191,13 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
     // White background over the whole visible region: a 4×4 white image scaled into place.
     let (bx0, bx1, by0, by1) = panel_bounds(panel);
     let bg = Image::from_rgb24(vec![255u8; 4 * 4 * 3], [4, 4]).with_draw_order(-100.0);
-    let place = Transform3D::from_translation([bx0 as f32, by0 as f32, 0.0])
-        .with_scale([(bx1 - bx0) as f32 / 4.0, (by1 - by0) as f32 / 4.0, 1.0]);
-    rec.log_static(format!("{base}/background"), &[&bg as &dyn rerun::AsComponents, &place]).map_err(sdk(id))?;
+    let place = Transform3D::from_translation([bx0 as f32, by0 as f32, 0.0]).with_scale([
+        (bx1 - bx0) as f32 / 4.0,
+        (by1 - by0) as f32 / 4.0,
+        1.0,
+    ]);
+    rec.log_static(format!("{base}/background"), &[&bg as &dyn rerun::AsComponents, &place])
+        .map_err(sdk(id))?;
 
     // Grid.
     let mut major_lines = Vec::new();
@@ -211,7 +219,10 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
             }
         }
         Scale::Linear => {
-            let step = fig.x_axis.tick_step.unwrap_or((fig.x_axis.range.1 - fig.x_axis.range.0) / 10.0);
+            let step = fig
+                .x_axis
+                .tick_step
+                .unwrap_or((fig.x_axis.range.1 - fig.x_axis.range.0) / 10.0);
             for v in linear_ticks(fig.x_axis.range, step) {
                 let x = map.x(v);
                 major_lines.push(vec![[x, 0.0], [x, h]]);
@@ -220,7 +231,10 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
             }
         }
     }
-    let ystep = panel.y_axis.tick_step.unwrap_or((panel.y_axis.range.1 - panel.y_axis.range.0) / 10.0);
+    let ystep = panel
+        .y_axis
+        .tick_step
+        .unwrap_or((panel.y_axis.range.1 - panel.y_axis.range.0) / 10.0);
     for v in linear_ticks(panel.y_axis.range, ystep) {
         let y = map.y(v);
         major_lines.push(vec![[0.0, y], [w, y]]);
@@ -229,12 +243,18 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
     }
     rec.log_static(
         format!("{base}/grid/minor"),
-        &LineStrips2D::new(minor_lines).with_colors([color(GRID_MINOR)]).with_radii([Radius::new_ui_points(0.5)]).with_draw_order(-50.0),
+        &LineStrips2D::new(minor_lines)
+            .with_colors([color(GRID_MINOR)])
+            .with_radii([Radius::new_ui_points(0.5)])
+            .with_draw_order(-50.0),
     )
     .map_err(sdk(id))?;
     rec.log_static(
         format!("{base}/grid/major"),
-        &LineStrips2D::new(major_lines).with_colors([color(GRID_MAJOR)]).with_radii([Radius::new_ui_points(0.6)]).with_draw_order(-40.0),
+        &LineStrips2D::new(major_lines)
+            .with_colors([color(GRID_MAJOR)])
+            .with_radii([Radius::new_ui_points(0.6)])
+            .with_draw_order(-40.0),
     )
     .map_err(sdk(id))?;
     rec.log_static(
@@ -324,7 +344,10 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
         .markers
         .iter()
         .filter(|m| {
-            m.x >= fig.x_axis.range.0 && m.x <= fig.x_axis.range.1 && m.y >= panel.y_axis.range.0 && m.y <= panel.y_axis.range.1
+            m.x >= fig.x_axis.range.0
+                && m.x <= fig.x_axis.range.1
+                && m.y >= panel.y_axis.range.0
+                && m.y <= panel.y_axis.range.1
         })
         .collect();
     if !visible.is_empty() {
@@ -361,7 +384,12 @@ fn legend_slot(k: usize) -> (f32, f32) {
 /// and the legend rows below.
 pub fn panel_bounds(panel: &Panel) -> (f64, f64, f64, f64) {
     let rows = panel.series.len().div_ceil(2) as f64;
-    (-120.0, FRAME_W as f64 + 30.0, -50.0, FRAME_H as f64 + 84.0 + 40.0 * rows + 10.0)
+    (
+        -120.0,
+        FRAME_W as f64 + 30.0,
+        -50.0,
+        FRAME_H as f64 + 84.0 + 40.0 * rows + 10.0,
+    )
 }
 
 /// The blueprint of a figure: its panels stacked on the left (each framed by
@@ -372,13 +400,27 @@ pub fn figure_blueprint(fig: &Figure) -> BlueprintSpec {
         .iter()
         .map(|p| {
             let (x0, x1, y0, y1) = panel_bounds(p);
-            Node::View(ViewSpec::new(ViewKind::Spatial2D, p.title.clone(), format!("/panels/{}", p.name)).with_bounds_2d(x0, x1, y0, y1))
+            Node::View(
+                ViewSpec::new(ViewKind::Spatial2D, p.title.clone(), format!("/panels/{}", p.name))
+                    .with_bounds_2d(x0, x1, y0, y1),
+            )
         })
         .collect();
     let n = views.len();
-    let left = if n == 1 { views.into_iter().next().expect("one view") } else { Node::vertical(views, vec![1.0; n]) };
-    let text = Node::View(ViewSpec::new(ViewKind::TextDocument, "About this figure", "/description"));
-    BlueprintSpec { root: Node::horizontal(vec![left, text], vec![3.0, 1.0]), time_panel: TimePanel::default() }
+    let left = if n == 1 {
+        views.into_iter().next().expect("one view")
+    } else {
+        Node::vertical(views, vec![1.0; n])
+    };
+    let text = Node::View(ViewSpec::new(
+        ViewKind::TextDocument,
+        "About this figure",
+        "/description",
+    ));
+    BlueprintSpec {
+        root: Node::horizontal(vec![left, text], vec![3.0, 1.0]),
+        time_panel: TimePanel::default(),
+    }
 }
 
 /// A deterministic recording id derived from the figure id (same command, same ids).
@@ -400,8 +442,10 @@ pub fn figure_rrd(fig: &Figure) -> Result<Vec<u8>, RrdError> {
         .recording_name(fig.id.clone())
         .memory()
         .map_err(sdk(id))?;
-    crate::blueprint::send(&rec, &recording_id(id), &figure_blueprint(fig)).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-    rec.log_static("description", &TextDocument::from_markdown(fig.description_md.clone())).map_err(sdk(id))?;
+    crate::blueprint::send(&rec, &recording_id(id), &figure_blueprint(fig))
+        .map_err(|e| RrdError::Sdk(id.to_string(), e))?;
+    rec.log_static("description", &TextDocument::from_markdown(fig.description_md.clone()))
+        .map_err(sdk(id))?;
     for p in &fig.panels {
         log_panel(&rec, fig, p)?;
     }

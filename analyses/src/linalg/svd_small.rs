@@ -126,7 +126,11 @@ fn jacobi_columns(a: &mut [c64], rows: usize, cols: usize) -> usize {
                 let inv_g = 1.0 / g;
                 let phase = c64::new(gamma.re * inv_g, -gamma.im * inv_g); // e^{-iφ}
                 let zeta = (beta - alpha) * 0.5 * inv_g;
-                let t = if zeta == 0.0 { 1.0 } else { zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt()) };
+                let t = if zeta == 0.0 {
+                    1.0
+                } else {
+                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                };
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
                 for (x, y) in ap.iter_mut().zip(aq.iter_mut()) {

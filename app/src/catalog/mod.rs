@@ -123,19 +123,82 @@ pub fn find(id: &str) -> Option<Entry> {
 }
 
 fn not_possible() -> Vec<Entry> {
+    const CONCEPTS: &str =
+        "influence coefficients at nodes 46, 42, 43 and of the node-11 shakers (concepts 1, 2, 6) are not printed";
     const LOS: &str = "needs the node-46 disturbance and LOS/DEFOCUS influence coefficients of the 84-mode NASTRAN model, which are not public";
     vec![
-        Entry { id: "fig-2-2", reproduces: "ACOSS-16 Figs. 2-2a..c (disturbance to LOS/DEFOCUS)", kind: Kind::Figure, status: Status::NotPossible, note: LOS, run: None },
         Entry {
-            id: "fig-2-4..2-7, 2-12, 2-13",
-            reproduces: "ACOSS-16 Figs. 2-4..2-7, 2-12, 2-13 (concepts 1, 2, 6)",
+            id: "fig-2-2",
+            reproduces: "ACOSS-16 Figs. 2-2a..c (disturbance to LOS/DEFOCUS)",
             kind: Kind::Figure,
             status: Status::NotPossible,
-            note: "influence coefficients at nodes 46, 42, 43 and the node-11 actuators of concepts 1, 2 and 6 are not printed",
+            note: LOS,
             run: None,
         },
-        Entry { id: "fig-6-2", reproduces: "ACOSS-16 Fig. 6-2 (closed-loop disturbance to LOS)", kind: Kind::Figure, status: Status::NotPossible, note: LOS, run: None },
-        Entry { id: "fig-6-20", reproduces: "ACOSS-16 Figs. 6-20a..c (closed-loop disturbance to LOS)", kind: Kind::Figure, status: Status::NotPossible, note: LOS, run: None },
+        Entry {
+            id: "fig-2-4",
+            reproduces: "ACOSS-16 Figs. 2-4a..c (concept 1 loop transmissions)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: CONCEPTS,
+            run: None,
+        },
+        Entry {
+            id: "fig-2-5",
+            reproduces: "ACOSS-16 Fig. 2-5 (concept 1 singular values)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: CONCEPTS,
+            run: None,
+        },
+        Entry {
+            id: "fig-2-6",
+            reproduces: "ACOSS-16 Figs. 2-6a..c (concept 2 loop transmissions)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: CONCEPTS,
+            run: None,
+        },
+        Entry {
+            id: "fig-2-7",
+            reproduces: "ACOSS-16 Fig. 2-7 (concept 2 singular values)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: CONCEPTS,
+            run: None,
+        },
+        Entry {
+            id: "fig-2-12",
+            reproduces: "ACOSS-16 Figs. 2-12a..c (concept 6 loop transmissions)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: CONCEPTS,
+            run: None,
+        },
+        Entry {
+            id: "fig-2-13",
+            reproduces: "ACOSS-16 Fig. 2-13 (concept 6 singular values)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: CONCEPTS,
+            run: None,
+        },
+        Entry {
+            id: "fig-6-2",
+            reproduces: "ACOSS-16 Fig. 6-2 (closed-loop disturbance to LOS)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: LOS,
+            run: None,
+        },
+        Entry {
+            id: "fig-6-20",
+            reproduces: "ACOSS-16 Figs. 6-20a..c (closed-loop disturbance to LOS)",
+            kind: Kind::Figure,
+            status: Status::NotPossible,
+            note: LOS,
+            run: None,
+        },
     ]
 }
 
@@ -145,6 +208,9 @@ pub fn json_header(entry_id: &str, reproduces: &str, title: &str) -> serde_json:
     m.insert("id".into(), Value::from(entry_id));
     m.insert("title".into(), Value::from(title));
     m.insert("reproduces".into(), Value::from(reproduces));
-    m.insert("generator".into(), Value::from(format!("acoss {}", env!("CARGO_PKG_VERSION"))));
+    m.insert(
+        "generator".into(),
+        Value::from(format!("acoss {}", env!("CARGO_PKG_VERSION"))),
+    );
     m
 }

@@ -42,22 +42,126 @@ struct SigmaSpec {
 }
 
 const SIGMA_SPECS: &[SigmaSpec] = &[
-    SigmaSpec { id: "fig-2-9", reproduces: "ACOSS-16 Fig. 2-9", caption: "Singular Values of G(jω): Concepts 3 and 4 (baseline)", model: BASELINE, isolator_zeta: Some(SECTION2_ISOLATOR_ZETA), overlays: Overlays::None },
-    SigmaSpec { id: "fig-2-11", reproduces: "ACOSS-16 Fig. 2-11", caption: "Singular Values of G(jω): Concept 5 (advanced)", model: ADVANCED, isolator_zeta: None, overlays: Overlays::None },
-    SigmaSpec { id: "fig-3-8", reproduces: "ACOSS-16 Fig. 3-8", caption: "Test Signal Limitations for Baseline Concept: Position Measurements", model: BASELINE, isolator_zeta: None, overlays: Overlays::TestSignals(Measurement::Position) },
-    SigmaSpec { id: "fig-3-9", reproduces: "ACOSS-16 Fig. 3-9", caption: "Test Signal Limitations for Advanced Concept: Position Measurements", model: ADVANCED, isolator_zeta: None, overlays: Overlays::TestSignals(Measurement::Position) },
-    SigmaSpec { id: "fig-3-12", reproduces: "ACOSS-16 Fig. 3-12", caption: "Test Signal Limitations for Baseline Concept: Rate Measurements", model: BASELINE, isolator_zeta: None, overlays: Overlays::TestSignals(Measurement::Rate) },
-    SigmaSpec { id: "fig-3-13", reproduces: "ACOSS-16 Fig. 3-13", caption: "Test Signal Limitations for Advanced Concept: Rate Measurements", model: ADVANCED, isolator_zeta: None, overlays: Overlays::TestSignals(Measurement::Rate) },
-    SigmaSpec { id: "fig-3-14", reproduces: "ACOSS-16 Fig. 3-14", caption: "Test Signal Limitations for Baseline Concept: Acceleration Measurements", model: BASELINE, isolator_zeta: None, overlays: Overlays::TestSignals(Measurement::Acceleration) },
-    SigmaSpec { id: "fig-3-15", reproduces: "ACOSS-16 Fig. 3-15", caption: "Test Signal Limitations for Advanced Concept: Acceleration Measurements", model: ADVANCED, isolator_zeta: None, overlays: Overlays::TestSignals(Measurement::Acceleration) },
-    SigmaSpec { id: "fig-5-1", reproduces: "ACOSS-16 Fig. 5-1", caption: "Process Noise Limitations for Baseline Concept: Position Measurements, Test Signal 1", model: BASELINE, isolator_zeta: None, overlays: Overlays::ProcessNoise },
-    SigmaSpec { id: "fig-5-2", reproduces: "ACOSS-16 Fig. 5-2", caption: "Process Noise Limitations for Advanced Concept: Position Measurements, Test Signal 1", model: ADVANCED, isolator_zeta: None, overlays: Overlays::ProcessNoise },
+    SigmaSpec {
+        id: "fig-2-9",
+        reproduces: "ACOSS-16 Fig. 2-9",
+        caption: "Singular Values of G(jω): Concepts 3 and 4 (baseline)",
+        model: BASELINE,
+        isolator_zeta: Some(SECTION2_ISOLATOR_ZETA),
+        overlays: Overlays::None,
+    },
+    SigmaSpec {
+        id: "fig-2-11",
+        reproduces: "ACOSS-16 Fig. 2-11",
+        caption: "Singular Values of G(jω): Concept 5 (advanced)",
+        model: ADVANCED,
+        isolator_zeta: None,
+        overlays: Overlays::None,
+    },
+    SigmaSpec {
+        id: "fig-3-8",
+        reproduces: "ACOSS-16 Fig. 3-8",
+        caption: "Test Signal Limitations for Baseline Concept: Position Measurements",
+        model: BASELINE,
+        isolator_zeta: None,
+        overlays: Overlays::TestSignals(Measurement::Position),
+    },
+    SigmaSpec {
+        id: "fig-3-9",
+        reproduces: "ACOSS-16 Fig. 3-9",
+        caption: "Test Signal Limitations for Advanced Concept: Position Measurements",
+        model: ADVANCED,
+        isolator_zeta: None,
+        overlays: Overlays::TestSignals(Measurement::Position),
+    },
+    SigmaSpec {
+        id: "fig-3-12",
+        reproduces: "ACOSS-16 Fig. 3-12",
+        caption: "Test Signal Limitations for Baseline Concept: Rate Measurements",
+        model: BASELINE,
+        isolator_zeta: None,
+        overlays: Overlays::TestSignals(Measurement::Rate),
+    },
+    SigmaSpec {
+        id: "fig-3-13",
+        reproduces: "ACOSS-16 Fig. 3-13",
+        caption: "Test Signal Limitations for Advanced Concept: Rate Measurements",
+        model: ADVANCED,
+        isolator_zeta: None,
+        overlays: Overlays::TestSignals(Measurement::Rate),
+    },
+    SigmaSpec {
+        id: "fig-3-14",
+        reproduces: "ACOSS-16 Fig. 3-14",
+        caption: "Test Signal Limitations for Baseline Concept: Acceleration Measurements",
+        model: BASELINE,
+        isolator_zeta: None,
+        overlays: Overlays::TestSignals(Measurement::Acceleration),
+    },
+    SigmaSpec {
+        id: "fig-3-15",
+        reproduces: "ACOSS-16 Fig. 3-15",
+        caption: "Test Signal Limitations for Advanced Concept: Acceleration Measurements",
+        model: ADVANCED,
+        isolator_zeta: None,
+        overlays: Overlays::TestSignals(Measurement::Acceleration),
+    },
+    SigmaSpec {
+        id: "fig-5-1",
+        reproduces: "ACOSS-16 Fig. 5-1",
+        caption: "Process Noise Limitations for Baseline Concept: Position Measurements, Test Signal 1",
+        model: BASELINE,
+        isolator_zeta: None,
+        overlays: Overlays::ProcessNoise,
+    },
+    SigmaSpec {
+        id: "fig-5-2",
+        reproduces: "ACOSS-16 Fig. 5-2",
+        caption: "Process Noise Limitations for Advanced Concept: Position Measurements, Test Signal 1",
+        model: ADVANCED,
+        isolator_zeta: None,
+        overlays: Overlays::ProcessNoise,
+    },
 ];
 
-const BODE_SPECS: &[(&str, &str, usize, &str)] = &[
-    ("fig-2-8a", "ACOSS-16 Fig. 2-8a", 0, "Loop Transmission for Concepts 3 and 4: T_x44 to θ_x44 (roll)"),
-    ("fig-2-8b", "ACOSS-16 Fig. 2-8b", 1, "Loop Transmission for Concepts 3 and 4: T_y44 to θ_y44 (pitch)"),
-    ("fig-2-8c", "ACOSS-16 Fig. 2-8c", 2, "Loop Transmission for Concepts 3 and 4: T_z44 to θ_z44 (yaw)"),
+/// A Bode figure: id, source item, model, channels (output, input), caption.
+struct BodeSpec {
+    id: &'static str,
+    reproduces: &'static str,
+    model: &'static str,
+    channels: &'static [(usize, usize)],
+    caption: &'static str,
+}
+
+const BODE_SPECS: &[BodeSpec] = &[
+    BodeSpec {
+        id: "fig-2-8a",
+        reproduces: "ACOSS-16 Fig. 2-8a",
+        model: BASELINE,
+        channels: &[(0, 0)],
+        caption: "Loop Transmission for Concepts 3 and 4: T_x44 to θ_x44 (roll)",
+    },
+    BodeSpec {
+        id: "fig-2-8b",
+        reproduces: "ACOSS-16 Fig. 2-8b",
+        model: BASELINE,
+        channels: &[(1, 1)],
+        caption: "Loop Transmission for Concepts 3 and 4: T_y44 to θ_y44 (pitch)",
+    },
+    BodeSpec {
+        id: "fig-2-8c",
+        reproduces: "ACOSS-16 Fig. 2-8c",
+        model: BASELINE,
+        channels: &[(2, 2)],
+        caption: "Loop Transmission for Concepts 3 and 4: T_z44 to θ_z44 (yaw)",
+    },
+    BodeSpec {
+        id: "fig-2-10",
+        reproduces: "ACOSS-16 Fig. 2-10",
+        model: ADVANCED,
+        channels: &[(2, 0), (2, 1), (2, 2)],
+        caption: "Loop Transmissions for Concept 5: T_x44, T_y44, T_z44 to z position at node 11",
+    },
 ];
 
 /// What differs from the report for every figure built on the published modes.
@@ -66,17 +170,22 @@ const PUBLISHED_MODES_NOTE: &str = "The truth here is the set of modes the repor
 /// The catalogue entries of this module.
 pub fn entries() -> Vec<Entry> {
     let mut v = Vec::new();
-    for (id, reproduces, _, _) in BODE_SPECS {
+    for b in BODE_SPECS {
         v.push(Entry {
-            id,
-            reproduces,
+            id: b.id,
+            reproduces: b.reproduces,
             kind: Kind::Figure,
             status: Status::Approximated,
-            note: "baseline modes of Tables 6-1/6-2 only; isolator damping 0.005 as in Section 2's plots",
-            run: Some(match *id {
-                "fig-2-8a" => |c| bode_figure(c, 0),
-                "fig-2-8b" => |c| bode_figure(c, 1),
-                _ => |c| bode_figure(c, 2),
+            note: if b.model == BASELINE {
+                "baseline modes of Tables 6-1/6-2 only; isolator damping 0.005 as in Section 2's plots"
+            } else {
+                "the 21 modes of Tables 6-3/6-4 only (rigid-body, isolator and unpublished modes missing)"
+            },
+            run: Some(match b.id {
+                "fig-2-8a" => |c| bode_figure(c, "fig-2-8a"),
+                "fig-2-8b" => |c| bode_figure(c, "fig-2-8b"),
+                "fig-2-8c" => |c| bode_figure(c, "fig-2-8c"),
+                _ => |c| bode_figure(c, "fig-2-10"),
             }),
         });
     }
@@ -204,7 +313,12 @@ fn statements(spec: &SigmaSpec, model: &ModalModel, sigma: &SigmaResponse, overl
             .map(|i| (s1[i] / overlays[k].values[i]).log10())
             .collect()
     };
-    let range = |v: &[f64]| (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    let range = |v: &[f64]| {
+        (
+            v.iter().cloned().fold(f64::INFINITY, f64::min),
+            v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
     match (spec.id, spec.overlays) {
         ("fig-3-8", _) => {
             let (a, b) = range(&orders(0));
@@ -230,7 +344,9 @@ fn statements(spec: &SigmaSpec, model: &ModalModel, sigma: &SigmaResponse, overl
             let mut sat55 = Vec::new();
             let mut between = Vec::new();
             for m in model.modes.iter().filter(|m| !m.isolator) {
-                let Some(i) = sigma.omega.iter().position(|w| *w == m.omega_rad_per_s) else { continue };
+                let Some(i) = sigma.omega.iter().position(|w| *w == m.omega_rad_per_s) else {
+                    continue;
+                };
                 if s1[i] < lim_53 {
                     sat53.push(m.id);
                 } else if s1[i] > lim_55 {
@@ -251,13 +367,22 @@ fn statements(spec: &SigmaSpec, model: &ModalModel, sigma: &SigmaResponse, overl
 }
 
 fn describe(spec: &SigmaSpec, lm: &LoadedModel, int: &Intensities, overlays: &[Overlay]) -> String {
-    let mut s = format!("## {} — {}\n\nReproduces **{}** (seed `000_ad7e87b8273fd773.txt`).\n\n", spec.id, spec.caption, spec.reproduces);
+    let mut s = format!(
+        "## {} — {}\n\nReproduces **{}** (seed `000_ad7e87b8273fd773.txt`).\n\n",
+        spec.id, spec.caption, spec.reproduces
+    );
     s.push_str(&format!(
         "**Model:** `{}` ({}; {} modes, {}×{}).  \n",
-        lm.model.name, lm.source, lm.model.n_modes(), lm.model.n_outputs(), lm.model.n_inputs()
+        lm.model.name,
+        lm.source,
+        lm.model.n_modes(),
+        lm.model.n_outputs(),
+        lm.model.n_inputs()
     ));
     if let Some(z) = spec.isolator_zeta {
-        s.push_str(&format!("**Isolator damping:** ζ = {z} as in the report's Section 2 plots (the model's value is 0.7).  \n"));
+        s.push_str(&format!(
+            "**Isolator damping:** ζ = {z} as in the report's Section 2 plots (the model's value is 0.7).  \n"
+        ));
     }
     s.push_str("**Curves:** singular values σ₁ ≥ σ₂ ≥ σ₃ of G(jω), position output, in dB; mode numbers at their peaks (`x` = isolator mode).  \n");
     if !overlays.is_empty() {
@@ -275,7 +400,10 @@ fn describe(spec: &SigmaSpec, lm: &LoadedModel, int: &Intensities, overlays: &[O
 }
 
 fn sigma_figure(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
-    let spec = SIGMA_SPECS.iter().find(|s| s.id == id).expect("spec exists for every registered id");
+    let spec = SIGMA_SPECS
+        .iter()
+        .find(|s| s.id == id)
+        .expect("spec exists for every registered id");
     let mut lm = ctx.model_or(spec.model)?;
     if let Some(z) = spec.isolator_zeta {
         lm.model = lm.model.with_isolator_zeta(z);
@@ -296,7 +424,12 @@ fn sigma_figure(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
             overlay: o.clone(),
             csv_name: match (spec.overlays, o.test_signal) {
                 (Overlays::TestSignals(_), Some(ts)) => format!("sqrt_r_over_u_{}_db", ts.as_str()),
-                _ => ["sqrt_r1_over_u1_db", "sqrt_r1_over_w1_db", "sqrt_r1_over_w1_over_2zeta0_db"][k].to_string(),
+                _ => [
+                    "sqrt_r1_over_u1_db",
+                    "sqrt_r1_over_w1_db",
+                    "sqrt_r1_over_w1_over_2zeta0_db",
+                ][k]
+                    .to_string(),
             },
             style: reference_style(k, o.test_signal),
         })
@@ -340,82 +473,173 @@ fn sigma_figure(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
     );
     j.insert(
         "comparison".into(),
-        if ctx.uses_report_inputs() { statements(spec, model, &sigma, &overlays) } else { json!("model differs from the report's: no printed values to compare") },
+        if ctx.uses_report_inputs() {
+            statements(spec, model, &sigma, &overlays)
+        } else {
+            json!("model differs from the report's: no printed values to compare")
+        },
     );
     j.insert("differs_from_report".into(), json!(PUBLISHED_MODES_NOTE));
     Ok(Product::Figure(Box::new(fig), Value::Object(j)))
 }
 
-fn bode_figure(ctx: &Ctx, channel: usize) -> anyhow::Result<Product> {
-    let (id, reproduces, _, caption) = BODE_SPECS[channel];
-    let mut lm = ctx.model_or(BASELINE)?;
-    let n = lm.model.n_inputs().min(lm.model.n_outputs());
-    if channel >= n {
-        return bad_input(format!(
-            "{}: {id} plots the diagonal element {} of G, but the model has {} output(s) and {} input(s)",
-            lm.source,
-            channel + 1,
-            lm.model.n_outputs(),
-            lm.model.n_inputs()
-        ));
+fn bode_figure(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
+    let spec = BODE_SPECS
+        .iter()
+        .find(|b| b.id == id)
+        .expect("spec exists for every registered id");
+    let (reproduces, caption) = (spec.reproduces, spec.caption);
+    let mut lm = ctx.model_or(spec.model)?;
+    for &(p, q) in spec.channels {
+        if p >= lm.model.n_outputs() || q >= lm.model.n_inputs() {
+            return bad_input(format!(
+                "{}: {id} plots G_{}{} (output {}, input {}), but the model has {} output(s) and {} input(s)",
+                lm.source,
+                p + 1,
+                q + 1,
+                p + 1,
+                q + 1,
+                lm.model.n_outputs(),
+                lm.model.n_inputs()
+            ));
+        }
     }
-    lm.model = lm.model.with_isolator_zeta(SECTION2_ISOLATOR_ZETA);
+    let isolator_zeta = if spec.model == BASELINE {
+        Some(SECTION2_ISOLATOR_ZETA)
+    } else {
+        None
+    };
+    if let Some(z) = isolator_zeta {
+        lm.model = lm.model.with_isolator_zeta(z);
+    }
     let model = &lm.model;
     let omega = log_grid_with_modes(model, OMEGA_RANGE.0, OMEGA_RANGE.1, N_GRID);
-    let b = bode(model, channel, channel, &omega);
-    let name = format!("{} → {}", model.inputs[channel].name, model.outputs[channel].name);
-    let mag_range = db_range(std::slice::from_ref(&b.magnitude_db));
+    let bodes: Vec<_> = spec.channels.iter().map(|&(p, q)| bode(model, p, q, &omega)).collect();
+    let names: Vec<String> = spec
+        .channels
+        .iter()
+        .map(|&(p, q)| format!("{} → {}", model.inputs[q].name, model.outputs[p].name))
+        .collect();
+    let mags: Vec<Vec<f64>> = bodes.iter().map(|b| b.magnitude_db.clone()).collect();
+    let mag_range = db_range(&mags);
     let title = format!("{id}: {caption}");
+    let channel_list = spec
+        .channels
+        .iter()
+        .map(|&(p, q)| {
+            format!(
+                "G_{}{} (`{}` → `{}`)",
+                p + 1,
+                q + 1,
+                model.inputs[q].name,
+                model.outputs[p].name
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
     let mut desc = format!(
-        "## {id} — {caption}\n\nReproduces **{reproduces}** (seed `000_ad7e87b8273fd773.txt`): Bode magnitude and phase of the diagonal element G_{k}{k} (input `{}`, output `{}`).\n\n**Model:** `{}` ({}), all {} modes; isolator damping set to ζ = {SECTION2_ISOLATOR_ZETA} as in the Section 2 plots.  \n",
-        model.inputs[channel].name,
-        model.outputs[channel].name,
+        "## {id} — {caption}\n\nReproduces **{reproduces}** (seed `000_ad7e87b8273fd773.txt`): Bode magnitude and phase of {channel_list}.\n\n**Model:** `{}` ({}), all {} modes.  \n",
         model.name,
         lm.source,
         model.n_modes(),
-        k = channel + 1,
     );
-    desc.push_str("ILAS (c = b): the phase stays within [−180°, 0°] and poles and zeros alternate.\n");
+    if let Some(z) = isolator_zeta {
+        desc.push_str(&format!(
+            "**Isolator damping:** ζ = {z} as in the Section 2 plots (the model's value is 0.7).  \n"
+        ));
+    }
+    if model.ilas && spec.channels.iter().all(|(p, q)| p == q) {
+        desc.push_str("ILAS (c = b): the phase stays within [−180°, 0°] and poles and zeros alternate.\n");
+    } else {
+        desc.push_str("Non-ILAS: the phase is no longer confined to [−180°, 0°] (Section 2, Concept 5).\n");
+    }
     desc.push_str(&format!("\n**Differs from the report:** {PUBLISHED_MODES_NOTE}\n"));
-    // Mark only the modes that show in this channel: one-mode peak |c_p b_p|/(2ζω²) at
-    // least 10 % of |G_pp(jω_i)| (other-axis modes are invisible in an uncoupled channel).
+    // Mark only the modes that show: one-mode peak |c_p b_q|/(2ζω²) at least 10 % of
+    // |G_pq(jω_i)| in some plotted channel (other-axis modes are invisible in an
+    // uncoupled channel).
     let shown: Vec<u32> = model
         .modes
         .iter()
         .filter(|m| {
-            let Some(i) = omega.iter().position(|w| *w == m.omega_rad_per_s) else { return false };
-            let g = 10f64.powf(b.magnitude_db[i] / 20.0);
-            let peak = (m.c[channel] * m.b[channel]).abs() / (2.0 * m.zeta * m.omega_rad_per_s.powi(2));
-            peak >= 0.1 * g
+            let Some(i) = omega.iter().position(|w| *w == m.omega_rad_per_s) else {
+                return false;
+            };
+            spec.channels.iter().zip(&bodes).any(|(&(p, q), b)| {
+                let g = 10f64.powf(b.magnitude_db[i] / 20.0);
+                let peak = (m.c[p] * m.b[q]).abs() / (2.0 * m.zeta * m.omega_rad_per_s.powi(2));
+                peak >= 0.1 * g
+            })
         })
         .map(|m| m.id)
         .collect();
     let marked = model.with_modes(&shown);
+    let (p0, q0) = spec.channels[0];
     let fig = BodeFigure {
         id,
         title: title.clone(),
         description_md: desc,
-        channels: vec![(name.clone(), format!("g{}{}", channel + 1, channel + 1), &b)],
+        channels: spec
+            .channels
+            .iter()
+            .zip(&bodes)
+            .zip(&names)
+            .map(|((&(p, q), b), n)| (n.clone(), format!("g{}{}", p + 1, q + 1), b))
+            .collect(),
         model: &marked,
         mag_range_db: mag_range,
-        phase_range_deg: (-225.0, 45.0),
-        gain_unit: format!("{}/({})", model.outputs[channel].unit, model.inputs[channel].unit),
+        phase_range_deg: phase_range(&bodes),
+        gain_unit: format!("{}/({})", model.outputs[p0].unit, model.inputs[q0].unit),
     }
     .build();
-    let phase_min = b.phase_deg.iter().cloned().fold(f64::INFINITY, f64::min);
-    let phase_max = b.phase_deg.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let phase_min = bodes
+        .iter()
+        .flat_map(|b| b.phase_deg.iter())
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let phase_max = bodes
+        .iter()
+        .flat_map(|b| b.phase_deg.iter())
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
     let mut j = json_header(id, reproduces, &title);
-    j.insert("model".into(), model_json(&lm, Some(SECTION2_ISOLATOR_ZETA)));
+    j.insert("model".into(), model_json(&lm, isolator_zeta));
     j.insert("modes_marked".into(), json!(shown));
-    j.insert("inputs".into(), json!({"channel": name, "grid": {"omega_min_rad_per_s": OMEGA_RANGE.0, "omega_max_rad_per_s": OMEGA_RANGE.1, "n": omega.len()}}));
     j.insert(
-        "headline".into(),
-        json!({"phase_min_deg": phase_min, "phase_max_deg": phase_max, "magnitude_max_db": b.magnitude_db.iter().cloned().fold(f64::NEG_INFINITY, f64::max)}),
+        "inputs".into(),
+        json!({"channels": names, "grid": {"omega_min_rad_per_s": OMEGA_RANGE.0, "omega_max_rad_per_s": OMEGA_RANGE.1, "n": omega.len()}}),
     );
     j.insert(
+        "headline".into(),
+        json!({
+            "phase_min_deg": phase_min,
+            "phase_max_deg": phase_max,
+            "magnitude_max_db": mags.iter().flatten().cloned().fold(f64::NEG_INFINITY, f64::max),
+        }),
+    );
+    let statement = if model.ilas {
+        "Section 2: phase plots for the ILAS case are confined to -180 deg <= phi <= 0 deg"
+    } else {
+        "Section 2, Concept 5: since this is a non-ILAS concept, phase is no longer confined to -180 deg <= phi <= 0 deg"
+    };
+    j.insert(
         "comparison".into(),
-        json!([{"report": "Section 2: phase plots for the ILAS case are confined to -180 deg <= phi <= 0 deg", "acoss_phase_range_deg": [phase_min, phase_max]}]),
+        json!([{"report": statement, "acoss_phase_range_deg": [phase_min, phase_max]}]),
     );
     j.insert("differs_from_report".into(), json!(PUBLISHED_MODES_NOTE));
     Ok(Product::Figure(Box::new(fig), Value::Object(j)))
+}
+
+/// A phase range in 45° steps covering all curves (at least [−225°, 45°]).
+fn phase_range(bodes: &[acoss_analyses::freq::Bode]) -> (f64, f64) {
+    let lo = bodes
+        .iter()
+        .flat_map(|b| b.phase_deg.iter())
+        .cloned()
+        .fold(-180.0, f64::min);
+    let hi = bodes
+        .iter()
+        .flat_map(|b| b.phase_deg.iter())
+        .cloned()
+        .fold(0.0, f64::max);
+    (((lo - 10.0) / 45.0).floor() * 45.0, ((hi + 10.0) / 45.0).ceil() * 45.0)
 }

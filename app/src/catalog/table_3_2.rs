@@ -20,7 +20,11 @@ pub fn entries() -> Vec<Entry> {
 }
 
 fn fmt(x: f64) -> String {
-    if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e5) { format!("{x:.4e}") } else { format!("{}", (x * 1e6).round() / 1e6) }
+    if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e5) {
+        format!("{x:.4e}")
+    } else {
+        format!("{}", (x * 1e6).round() / 1e6)
+    }
 }
 
 /// Computes the table.
@@ -30,7 +34,19 @@ pub fn run(_ctx: &Ctx) -> anyhow::Result<Product> {
         .with_context(|| format!("parsing {}", acoss_assets::TABLE_3_2_PRINTED.path))?;
     let inputs = SizingInputs::default();
     let rows = table_3_2(&inputs, &printed).map_err(|e| anyhow::anyhow!(e))?;
-    let header = ["id", "symbol", "equation", "unit", "printed", "acoss", "acoss_rounded", "rel_dev", "agrees", "criterion", "computation"];
+    let header = [
+        "id",
+        "symbol",
+        "equation",
+        "unit",
+        "printed",
+        "acoss",
+        "acoss_rounded",
+        "rel_dev",
+        "agrees",
+        "criterion",
+        "computation",
+    ];
     let table_rows: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -59,9 +75,16 @@ pub fn run(_ctx: &Ctx) -> anyhow::Result<Product> {
         }
     }
     let n_agree = rows.iter().filter(|r| r.comparison.agrees).count();
-    let mut j = json_header("table-3-2", "ACOSS-16 Table 3-2", "Hardware requirements for identification and control of vibration");
+    let mut j = json_header(
+        "table-3-2",
+        "ACOSS-16 Table 3-2",
+        "Hardware requirements for identification and control of vibration",
+    );
     j.insert("inputs".into(), serde_json::to_value(inputs)?);
-    j.insert("headline".into(), json!({"rows": rows.len(), "agree_with_printed": n_agree}));
+    j.insert(
+        "headline".into(),
+        json!({"rows": rows.len(), "agree_with_printed": n_agree}),
+    );
     j.insert("comparison".into(), serde_json::to_value(&rows)?);
     Ok(Product::Table(Table {
         id: "table-3-2".into(),

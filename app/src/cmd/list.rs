@@ -11,7 +11,15 @@ pub fn run(args: ListArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
             let w = es.iter().map(|e| e.id.len()).max().unwrap_or(2);
             let r = es.iter().map(|e| e.reproduces.len()).max().unwrap_or(2);
             for e in &es {
-                writeln!(out, "{:<w$}  {:<6}  {:<r$}  {:<12}  {}", e.id, kind(e.kind), e.reproduces, e.status.as_str(), e.note)?;
+                writeln!(
+                    out,
+                    "{:<w$}  {:<6}  {:<r$}  {:<12}  {}",
+                    e.id,
+                    kind(e.kind),
+                    e.reproduces,
+                    e.status.as_str(),
+                    e.note
+                )?;
             }
         }
         ListFormat::Md => {
@@ -23,7 +31,15 @@ pub fn run(args: ListArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
                     (true, Kind::Figure) => format!("`acoss run {}`", e.id),
                     (true, Kind::Table) => format!("`acoss table {}`", e.id),
                 };
-                writeln!(out, "| {} | `{}` | {} | {} | {} |", e.reproduces, e.id, cmd, e.status.as_str(), e.note)?;
+                writeln!(
+                    out,
+                    "| {} | `{}` | {} | {} | {} |",
+                    e.reproduces,
+                    e.id,
+                    cmd,
+                    e.status.as_str(),
+                    e.note
+                )?;
             }
         }
     }

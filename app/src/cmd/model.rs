@@ -24,25 +24,47 @@ fn show(spec: &str, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
         writeln!(out, "tables    {}", m.provenance.tables.join(", "))?;
     }
     writeln!(out, "ILAS      {}", if m.ilas { "yes (c = b)" } else { "no" })?;
-    writeln!(out, "inputs    {}", m.inputs.iter().map(|c| format!("{} [{}]", c.name, c.unit)).collect::<Vec<_>>().join(", "))?;
-    writeln!(out, 
+    writeln!(
+        out,
+        "inputs    {}",
+        m.inputs
+            .iter()
+            .map(|c| format!("{} [{}]", c.name, c.unit))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )?;
+    writeln!(
+        out,
         "outputs   {}",
-        m.outputs.iter().map(|c| format!("{} [{}, {}]", c.name, c.unit, c.kind.as_str())).collect::<Vec<_>>().join(", ")
+        m.outputs
+            .iter()
+            .map(|c| format!("{} [{}, {}]", c.name, c.unit, c.kind.as_str()))
+            .collect::<Vec<_>>()
+            .join(", ")
     )?;
     for g in &m.groups {
         writeln!(out, "group     {}: modes {:?}", g.name, g.modes)?;
     }
     writeln!(out, "{} modes:", m.n_modes())?;
-    writeln!(out, "  {:>4}  {:>10}  {:>7}  {:>11}  {:>11}  {:>11}", "id", "ω (rad/s)", "ζ", "|b|", "|c|", "peak (dB)")?;
+    writeln!(
+        out,
+        "  {:>4}  {:>10}  {:>7}  {:>11}  {:>11}  {:>11}",
+        "id", "ω (rad/s)", "ζ", "|b|", "|c|", "peak (dB)"
+    )?;
     for md in &m.modes {
-        writeln!(out, 
+        writeln!(
+            out,
             "  {:>4}  {:>10.4}  {:>7.4}  {:>11.4e}  {:>11.4e}  {:>11}{}",
             md.id,
             md.omega_rad_per_s,
             md.zeta,
             md.b_norm(),
             md.c_norm(),
-            if md.zeta * md.omega_rad_per_s > 0.0 { format!("{:.1}", 20.0 * md.peak_gain().log10()) } else { "—".into() },
+            if md.zeta * md.omega_rad_per_s > 0.0 {
+                format!("{:.1}", 20.0 * md.peak_gain().log10())
+            } else {
+                "—".into()
+            },
             if md.isolator { "  isolator" } else { "" }
         )?;
     }

@@ -31,10 +31,20 @@ pub fn run(args: ReproduceArgs, out: &mut dyn std::io::Write) -> anyhow::Result<
         bar.inc(1);
     }
     bar.finish_and_clear();
-    writeln!(out, "{} analyses, {written} files in {}", todo.len(), args.out.display())?;
+    writeln!(
+        out,
+        "{} analyses, {written} files in {}",
+        todo.len(),
+        args.out.display()
+    )?;
     if failures.is_empty() {
         Ok(())
     } else {
-        anyhow::bail!("{} of {} analyses failed:\n  {}", failures.len(), todo.len(), failures.join("\n  "))
+        anyhow::bail!(
+            "{} of {} analyses failed:\n  {}",
+            failures.len(),
+            todo.len(),
+            failures.join("\n  ")
+        )
     }
 }

@@ -24,7 +24,10 @@ pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
             let mut o = Outputs::new();
             o.add(dir.join(format!("{}.md", t.id)), t.markdown().into_bytes());
             o.add(dir.join(format!("{}.csv", t.id)), t.csv().into_bytes());
-            o.add(dir.join(format!("{}.json", t.id)), acoss_viz::json_bytes(&t.id, &t.json)?);
+            o.add(
+                dir.join(format!("{}.json", t.id)),
+                acoss_viz::json_bytes(&t.id, &t.json)?,
+            );
             Ok(o)
         }
     }

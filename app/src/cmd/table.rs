@@ -10,7 +10,10 @@ use crate::error::bad_input;
 pub fn run(args: TableArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
     let e = runnable(&args.id)?;
     if e.kind != Kind::Table {
-        return bad_input(format!("`{}` is a figure, not a table (use `acoss run {}`)", e.id, e.id));
+        return bad_input(format!(
+            "`{}` is a figure, not a table (use `acoss run {}`)",
+            e.id, e.id
+        ));
     }
     let ctx = Ctx::new(args.options)?;
     let f = e.run.expect("runnable");
