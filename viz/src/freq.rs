@@ -196,11 +196,29 @@ impl BodeFigure<'_> {
                 Panel {
                     name: "phase".into(),
                     title: "phase".into(),
-                    y_axis: Axis::linear("phase", "deg", self.phase_range_deg, 45.0, "deg"),
+                    y_axis: Axis::linear(
+                        "phase",
+                        "deg",
+                        self.phase_range_deg,
+                        phase_tick(self.phase_range_deg),
+                        "deg",
+                    ),
                     series: ph,
                     markers: vec![],
                 },
             ],
         }
+    }
+}
+
+/// Phase tick spacing: 45° up to a 300° span, 90° up to 720°, else 180°.
+fn phase_tick(range: (f64, f64)) -> f64 {
+    let span = range.1 - range.0;
+    if span <= 300.0 {
+        45.0
+    } else if span <= 720.0 {
+        90.0
+    } else {
+        180.0
     }
 }

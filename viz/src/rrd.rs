@@ -377,7 +377,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
 fn legend_slot(k: usize) -> (f32, f32) {
     let col = (k % 2) as f32;
     let row = (k / 2) as f32;
-    (FRAME_W * (0.25 + 0.5 * col), FRAME_H + 84.0 + 40.0 * row)
+    (FRAME_W * (0.25 + 0.5 * col), FRAME_H + 84.0 + 56.0 * row)
 }
 
 /// Visible region of a panel's 2-D view: the frame plus room for tick labels, titles
@@ -388,7 +388,7 @@ pub fn panel_bounds(panel: &Panel) -> (f64, f64, f64, f64) {
         -120.0,
         FRAME_W as f64 + 30.0,
         -50.0,
-        FRAME_H as f64 + 84.0 + 40.0 * rows + 10.0,
+        FRAME_H as f64 + 84.0 + 56.0 * rows + 10.0,
     )
 }
 
