@@ -4,6 +4,12 @@
 //! the analyses call millions of times (singular values of a 3×3 frequency response) have
 //! their own allocation-free kernels here.
 
+pub mod error;
+pub mod expm;
+pub mod lyapunov;
+pub mod riccati;
+pub mod schur;
 pub mod svd_small;
 
+pub use error::LinalgError;
 pub use faer::c64;

@@ -1,5 +1,8 @@
-//! Linear time-invariant systems in state-space form.
+//! Linear time-invariant systems: state space, discretisation, poles and zeros, LQR and
+//! Kalman gains.
 
+pub mod discretize;
 pub mod ss;
+pub mod zeros;
 
 pub use ss::StateSpace;
