@@ -30,8 +30,10 @@ use super::error::{LinalgError, check_finite, check_square};
 use super::schur::{RealSchur, real_schur};
 use faer::Mat;
 
-/// Relative pivot threshold below which a block system counts as singular.
-const SINGULAR_TOL: f64 = 1e3 * f64::EPSILON;
+/// Relative pivot threshold below which a block system counts as singular: a pivot at
+/// the level of one rounding error of the block's largest entry (LAPACK `DLASY2`
+/// perturbs such pivots; here the equation is reported as having no unique solution).
+const SINGULAR_TOL: f64 = 4.0 * f64::EPSILON;
 
 /// Solves the small system $M x = b$ of order ≤ 4 with complete pivoting. Returns
 /// `false` if a pivot is below `SINGULAR_TOL · max|M|`.

@@ -17,7 +17,9 @@
 //!   $H = \begin{bmatrix}\tilde A & -G\\ -\tilde Q & -\tilde A^\mathsf{T}\end{bmatrix}$ by
 //!   Newton's iteration with determinantal scaling (Roberts 1971; Byers 1987); $X$ spans
 //!   the stable invariant subspace: $[Z_{12};\ Z_{22} + I]X = -[Z_{11} + I;\ Z_{21}]$
-//!   (least squares). Then Newton–Kleinman refinement (Kleinman 1968): solve
+//!   (least squares). The iteration stops when the relative step falls below
+//!   $100\cdot 2n\cdot u$, or when it stagnates below $10^{-8}$ (rounding floor at large
+//!   $n$). Then Newton–Kleinman refinement (Kleinman 1968): solve
 //!   $A_k^\mathsf{T}\Delta + \Delta A_k = -\mathcal{R}(X_k)$, $A_k = \tilde A - GX_k$,
 //!   while the residual decreases (at most 3 steps).
 //! * DARE: structure-preserving doubling (Chu, Fan, Lin & Wang 2004):
@@ -288,6 +290,7 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
     let mut last = f64::INFINITY;
     for k in 0..100 {
         iterations = k + 1;
+        let prev = last;
         let lu = z.partial_piv_lu();
         // |det Z|^{1/(2n)} from the U factor.
         let u = lu.U();
@@ -316,7 +319,9 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             break;
         }
         last = diff / scale;
-        if last <= tol {
+        // Converged, or stagnated at the rounding floor (large n: the step stops
+        // decreasing once it is dominated by rounding; Newton refinement follows).
+        if last <= tol || (last <= 1e-8 && last >= 0.5 * prev) {
             converged = true;
             break;
         }
@@ -386,10 +391,13 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             ),
         });
     }
-    // Condition estimate.
-    let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
-    let s_ac = SylvesterSolver::lyapunov(&ac)?;
-    let inv_norm = inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))?;
+    // Condition estimate (∞ when the closed-loop Lyapunov operator is numerically singular).
+    let inv_norm = (|| {
+        let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
+        let s_ac = SylvesterSolver::lyapunov(&ac)?;
+        inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))
+    })()
+    .unwrap_or(f64::INFINITY);
     let xn = fro(&x).max(f64::MIN_POSITIVE);
     let cond = inv_norm * (fro(q) + 2.0 * fro(a) * xn + fro(g) * xn * xn) / xn;
     Ok(RiccatiSolution {
@@ -525,9 +533,12 @@ fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             ),
         });
     }
-    let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
-    let s_ac = SylvesterSolver::lyapunov(&ac)?;
-    let inv_norm = inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))?;
+    let inv_norm = (|| {
+        let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
+        let s_ac = SylvesterSolver::lyapunov(&ac)?;
+        inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))
+    })()
+    .unwrap_or(f64::INFINITY);
     let xn = fro(&x).max(f64::MIN_POSITIVE);
     let cond = inv_norm * (fro(q) + fro(a).powi(2) * xn * (1.0 + fro(g) * xn)) / xn;
     Ok(RiccatiSolution {

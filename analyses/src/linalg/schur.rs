@@ -86,6 +86,41 @@ pub fn quasi_triangular_blocks(t: MatRef<'_, f64>) -> Vec<(usize, usize)> {
     blocks
 }
 
+/// Hessenberg decomposition $A = Q H Q^\mathsf{T}$ (faer's blocked Householder reduction).
+pub fn hessenberg(a: MatRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+    let n = a.nrows();
+    let mut h = a.to_owned();
+    let mut q = Mat::<f64>::identity(n, n);
+    if n <= 2 {
+        return (h, q);
+    }
+    let par = Par::Seq;
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
+    let hparams: HessenbergParams = <HessenbergParams as Auto<f64>>::auto();
+    let req = StackReq::any_of(&[
+        hessenberg_in_place_scratch::<f64>(n, bs, par, Spec::new(hparams)),
+        apply_block_householder_sequence_on_the_right_in_place_scratch::<f64>(n - 1, bs, n - 1),
+    ]);
+    let mut buf = MemBuffer::new(req);
+    let stack = MemStack::new(&mut buf);
+    let mut householder = Mat::<f64>::zeros(bs, n - 1);
+    hessenberg_in_place(h.as_mut(), householder.as_mut(), par, stack, Spec::new(hparams));
+    apply_block_householder_sequence_on_the_right_in_place_with_conj(
+        h.as_ref().submatrix(1, 0, n - 1, n - 1),
+        householder.as_ref(),
+        Conj::No,
+        q.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
+        par,
+        stack,
+    );
+    for j in 0..n {
+        for i in j + 2..n {
+            h[(i, j)] = 0.0;
+        }
+    }
+    (h, q)
+}
+
 /// Computes the real Schur decomposition of a square matrix.
 pub fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, SchurError> {
     let n = a.nrows();
@@ -100,39 +135,14 @@ pub fn real_schur(a: MatRef<'_, f64>) -> Result<RealSchur, SchurError> {
             blocks: vec![],
         });
     }
-    let mut t = a.to_owned();
-    let mut z = Mat::<f64>::identity(n, n);
     if n == 1 {
         return Ok(RealSchur {
-            t,
-            z,
+            t: a.to_owned(),
+            z: Mat::<f64>::identity(1, 1),
             blocks: vec![(0, 1)],
         });
     }
-    let par = Par::Seq;
-    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
-    let hparams: HessenbergParams = <HessenbergParams as Auto<f64>>::auto();
-    let req = StackReq::any_of(&[
-        hessenberg_in_place_scratch::<f64>(n, bs, par, Spec::new(hparams)),
-        apply_block_householder_sequence_on_the_right_in_place_scratch::<f64>(n - 1, bs, n - 1),
-    ]);
-    let mut buf = MemBuffer::new(req);
-    let stack = MemStack::new(&mut buf);
-    let mut householder = Mat::<f64>::zeros(bs, n - 1);
-    hessenberg_in_place(t.as_mut(), householder.as_mut(), par, stack, Spec::new(hparams));
-    apply_block_householder_sequence_on_the_right_in_place_with_conj(
-        t.as_ref().submatrix(1, 0, n - 1, n - 1),
-        householder.as_ref(),
-        Conj::No,
-        z.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
-        par,
-        stack,
-    );
-    for j in 0..n {
-        for i in j + 2..n {
-            t[(i, j)] = 0.0;
-        }
-    }
+    let (mut t, mut z) = hessenberg(a);
     hqr(&mut t, &mut z)?;
     for j in 0..n {
         for i in j + 2..n {
