@@ -407,11 +407,12 @@ pub fn is_symmetric(m: &Mat<f64>) -> bool {
 /// $F_k = \begin{bmatrix}0 & 1\\ -a_k & -c_k\end{bmatrix}$, $a_k = \omega_k^2$,
 /// $c_k = 2\zeta_k\omega_k$: returns $X$ as `[[x11, x12], [x21, x22]]`.
 ///
-/// Derivation: writing the four scalar equations and eliminating,
-/// $x_{11} = (c_i + c_j) / D$, $x_{22} = (a_j c_i + a_i c_j)/D$,
-/// $x_{12} = (a_i - a_j)/D$... see [`modal_ale_2x2`] for the exact expressions; $D =
-/// (a_i - a_j)^2 + (c_i + c_j)(a_i c_j + a_j c_i)$. For $i = j$ this is
-/// $x_{11} = 1/(2 a c)$, $x_{22} = 1/(2c)$, $x_{12} = 0$ (the one-mode covariance).
+/// Derivation: the four scalar equations give $x_{21} = -x_{12}$ and, with
+/// $D = (a_i - a_j)^2 + (c_i + c_j)(a_i c_j + a_j c_i)$,
+/// $$x_{11} = \frac{c_i + c_j}{D},\quad x_{12} = \frac{a_i - a_j}{D},\quad
+/// x_{22} = \frac{a_i c_j + a_j c_i}{D}.$$
+/// In $\omega, \zeta$ form $x_{11}$ is (5-38). For $i = j$: $x_{11} = 1/(2ac) =
+/// 1/(4\zeta\omega^3)$, $x_{22} = 1/(2c)$, $x_{12} = 0$ (the one-mode covariance).
 ///
 /// Cost: a dozen flops, no branches beyond the singularity check; this is the kernel the
 /// identifiability analyses call millions of times.
@@ -478,6 +479,21 @@ mod tests {
     }
 
     #[test]
+    fn modal_2x2_is_acoss_5_38() {
+        // (5-38): e₁ᵀX_ij e₁ = 2(ζᵢωᵢ + ζⱼωⱼ) / [(ωᵢ² − ωⱼ²)² + 4ωᵢωⱼ(ζᵢωᵢ + ζⱼωⱼ)(ζⱼωᵢ + ζᵢωⱼ)]
+        // (the denominator's OCR is garbled; this is its form from the 2×2 ALE), and for
+        // i = j it is 1/(4ζω³), the one-mode position variance.
+        let (wi, zi, wj, zj) = (1.9936f64, 0.005f64, 2.0916f64, 0.005f64);
+        let x = modal_ale_2x2(wi * wi, 2.0 * zi * wi, wj * wj, 2.0 * zj * wj).unwrap();
+        let num = 2.0 * (zi * wi + zj * wj);
+        let den = (wi * wi - wj * wj).powi(2) + 4.0 * wi * wj * (zi * wi + zj * wj) * (zj * wi + zi * wj);
+        assert!((x[0][0] - num / den).abs() <= 1e-14 * x[0][0]);
+        let x = modal_ale_2x2(wi * wi, 2.0 * zi * wi, wi * wi, 2.0 * zi * wi).unwrap();
+        assert!((x[0][0] - 1.0 / (4.0 * zi * wi.powi(3))).abs() <= 1e-14 * x[0][0]);
+        assert!((x[1][1] - 1.0 / (4.0 * zi * wi)).abs() <= 1e-14 * x[1][1]);
+    }
+
+    #[test]
     fn modal_2x2_matches_general_solver() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..50 {
@@ -522,7 +538,7 @@ mod tests {
     #[test]
     fn random_stein_residuals() {
         let mut rng = ChaCha8Rng::seed_from_u64(6);
-        for &n in &[1usize, 2, 5, 30, 60, 150] {
+        for &n in &[1usize, 2, 5, 30, 60, 200] {
             // Schur-stable A: scale so that ρ(A) = 0.9.
             let r = random(&mut rng, n, n);
             let rho = r.eigenvalues().unwrap().iter().map(|z| z.norm()).fold(0.0, f64::max);
