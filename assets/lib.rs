@@ -40,6 +40,49 @@ pub const TABLE_3_2_PRINTED: Asset = Asset {
     text: include_str!("printed/table-3-2.toml"),
 };
 
+/// Printed errors of ACOSS-16 Tables 6-1a/b/c (baseline, single axes).
+pub const TABLE_6_1_PRINTED: Asset = Asset {
+    id: "table-6-1",
+    path: "assets/printed/table-6-1.toml",
+    text: include_str!("printed/table-6-1.toml"),
+};
+
+/// Printed errors of ACOSS-16 Table 6-2 (baseline, all axes).
+pub const TABLE_6_2_PRINTED: Asset = Asset {
+    id: "table-6-2",
+    path: "assets/printed/table-6-2.toml",
+    text: include_str!("printed/table-6-2.toml"),
+};
+
+/// Printed errors of ACOSS-16 Table 6-3 (advanced, approximate analysis).
+pub const TABLE_6_3_PRINTED: Asset = Asset {
+    id: "table-6-3",
+    path: "assets/printed/table-6-3.toml",
+    text: include_str!("printed/table-6-3.toml"),
+};
+
+/// Printed errors of ACOSS-16 Table 6-4 (advanced, exact analysis).
+pub const TABLE_6_4_PRINTED: Asset = Asset {
+    id: "table-6-4",
+    path: "assets/printed/table-6-4.toml",
+    text: include_str!("printed/table-6-4.toml"),
+};
+
+/// Printed worst cases of ACOSS-16 Tables 6-5, 6-6 and the percentages of Table 6-7.
+pub const TABLES_6_5_6_7_PRINTED: Asset = Asset {
+    id: "tables-6-5-6-7",
+    path: "assets/printed/table-6-5-6-7.toml",
+    text: include_str!("printed/table-6-5-6-7.toml"),
+};
+
+/// The printed identification-error tables (schema `acoss-printed-errors/1`).
+pub const ERROR_TABLES_PRINTED: &[Asset] = &[
+    TABLE_6_1_PRINTED,
+    TABLE_6_2_PRINTED,
+    TABLE_6_3_PRINTED,
+    TABLE_6_4_PRINTED,
+];
+
 /// Looks up an embedded model by its id.
 pub fn model(id: &str) -> Option<Asset> {
     MODELS.iter().copied().find(|a| a.id == id)

@@ -55,8 +55,14 @@ fn bench(c: &mut Criterion) {
     c.bench_function("dare_n48_m3", |b| {
         b.iter(|| black_box(dare(&ad48, &b48, &q48, &r3, None).unwrap()))
     });
-    let (bz, cz, dz) = (random(&mut rng, 48, 3), random(&mut rng, 3, 48), Mat::<f64>::zeros(3, 3));
-    c.bench_function("zeros_n48_3x3", |b| b.iter(|| black_box(invariant_zeros(&a48, &bz, &cz, &dz).unwrap())));
+    let (bz, cz, dz) = (
+        random(&mut rng, 48, 3),
+        random(&mut rng, 3, 48),
+        Mat::<f64>::zeros(3, 3),
+    );
+    c.bench_function("zeros_n48_3x3", |b| {
+        b.iter(|| black_box(invariant_zeros(&a48, &bz, &cz, &dz).unwrap()))
+    });
     let a60 = schur_stable(&mut rng, 60);
     let g = random(&mut rng, 60, 60);
     let q60 = &g * g.transpose();

@@ -13,6 +13,7 @@
 #![forbid(unsafe_code)]
 
 pub mod freq;
+pub mod ident;
 pub mod linalg;
 pub mod lti;
 pub mod model;

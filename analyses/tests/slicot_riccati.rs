@@ -39,10 +39,10 @@ fn data(name: &str) -> Vec<f64> {
 /// (`0.12317-02` = 0.12317E-02), which BB012091.dat uses.
 fn fortran_number(t: &str) -> Option<f64> {
     let mut s = t.replace(['D', 'd'], "E");
-    if !s.contains(['E', 'e']) {
-        if let Some(k) = s[1..].find(['+', '-']) {
-            s.insert(k + 1, 'E');
-        }
+    if !s.contains(['E', 'e'])
+        && let Some(k) = s[1..].find(['+', '-'])
+    {
+        s.insert(k + 1, 'E');
     }
     s.parse().ok()
 }
@@ -478,7 +478,7 @@ fn carex_group3_scalable() {
     for i in 1..=n {
         if i % 2 == 1 {
             a[(i - 1, i - 1)] = -1.0;
-            b[(i - 1, (i + 1) / 2 - 1)] = 1.0;
+            b[(i - 1, i.div_ceil(2) - 1)] = 1.0;
         } else {
             a[(i - 1, i - 2)] = 1.0;
             a[(i - 1, i)] = -1.0;

@@ -22,7 +22,7 @@ use faer::linalg::solvers::Solve;
 
 const THETA: [(usize, f64); 4] = [
     (3, 1.495585217958292e-2),
-    (5, 2.539398330063230e-1),
+    (5, 2.539_398_330_063_23e-1),
     (7, 9.504178996162932e-1),
     (9, 2.097847961257068),
 ];
@@ -79,7 +79,7 @@ fn pade_low(a: &Mat<f64>, b: &[f64]) -> (Mat<f64>, Mat<f64>) {
     let mut k = 0;
     while 2 * k <= m {
         v += &pow * b[2 * k];
-        if 2 * k + 1 <= m {
+        if 2 * k < m {
             u += &pow * b[2 * k + 1];
         }
         pow = &pow * &a2;

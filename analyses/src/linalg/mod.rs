@@ -4,6 +4,10 @@
 //! the analyses call millions of times (singular values of a 3×3 frequency response) have
 //! their own allocation-free kernels here.
 
+// The kernels follow LAPACK/SLICOT index notation (A[i][j], loops over k..n); rewriting
+// them as iterator chains would obscure the correspondence with the references.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod expm;
 pub mod lyapunov;

@@ -28,9 +28,9 @@
 //!   then Newton–Hewer refinement $\Delta = A_c^\mathsf{T}\Delta A_c + \mathcal{R}(X)$.
 //!
 //! # Diagnostics
-//! * relative residual (CARE) $\|\mathcal{R}(X)\|_F / (\|\tilde Q\|_F + 2\|\tilde A\|_F\|X\|_F
-//!   + \|G\|_F\|X\|_F^2)$; (DARE) $\|\mathcal{R}(X)\|_F / (\|\tilde Q\|_F + \|X\|_F +
-//!   \|\tilde A\|_F^2\|X\|_F)$;
+//! * relative residual (CARE)
+//!   $\|\mathcal{R}(X)\|_F / (\|\tilde Q\|_F + 2\|\tilde A\|_F\|X\|_F + \|G\|_F\|X\|_F^2)$;
+//!   (DARE) $\|\mathcal{R}(X)\|_F / (\|\tilde Q\|_F + \|X\|_F + \|\tilde A\|_F^2\|X\|_F)$;
 //! * closed-loop spectral abscissa $\max\operatorname{Re}\lambda(\tilde A - GX)$ (CARE) or
 //!   spectral radius $\rho((I + GX)^{-1}\tilde A)$ (DARE);
 //! * condition estimate in the form of Byers (1985):
@@ -632,7 +632,7 @@ mod tests {
         let s = m(&[&[0.3], &[0.2]]);
         let with = care(&a, &b, &q, &r, Some(&s)).unwrap();
         let rinv = 2.0;
-        let at = &a - &b * &s.transpose() * rinv;
+        let at = &a - &b * s.transpose() * rinv;
         let qt = &q - &s * s.transpose() * rinv;
         let without = care(&at, &b, &qt, &r, None).unwrap();
         assert!((&with.x - &without.x).norm_max() < 1e-12);

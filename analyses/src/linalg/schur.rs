@@ -310,13 +310,13 @@ fn hqr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), SchurError> {
             kdefl += 1;
             // Shifts.
             let (h11, h12, h21, h22);
-            if kdefl % (2 * KEXSH) == 0 {
+            if kdefl.is_multiple_of(2 * KEXSH) {
                 let s = h[(iu, iu - 1)].abs() + h[(iu - 1, iu - 2)].abs();
                 h11 = 0.75 * s + h[(iu, iu)];
                 h12 = -0.4375 * s;
                 h21 = s;
                 h22 = h11;
-            } else if kdefl % KEXSH == 0 {
+            } else if kdefl.is_multiple_of(KEXSH) {
                 let s = h[(l + 1, l)].abs() + h[(l + 2, l + 1)].abs();
                 h11 = 0.75 * s + h[(l, l)];
                 h12 = -0.4375 * s;

@@ -203,9 +203,9 @@ mod tests {
             est.p[(0, 1)]
         );
         // (5-2b) K = P Cᵀ R⁻¹ = (p/κ) [1; p/2] cᵀR⁻¹
-        for i in 0..2 {
-            let want0 = p / kappa * c[i] / r0;
-            let want1 = p / kappa * (p / 2.0) * c[i] / r0;
+        for (i, &ci) in c.iter().enumerate() {
+            let want0 = p / kappa * ci / r0;
+            let want1 = p / kappa * (p / 2.0) * ci / r0;
             assert!((est.l[(0, i)] - want0).abs() <= 1e-9 * want0.abs());
             assert!((est.l[(1, i)] - want1).abs() <= 1e-9 * want1.abs());
         }

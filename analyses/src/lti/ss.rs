@@ -327,7 +327,7 @@ impl SsResponse {
 /// system is not in that form (up to `tol` relative).
 pub fn to_modal(ss: &StateSpace, tol: f64) -> Result<ModalModel, LinalgError> {
     let n = ss.n_states();
-    if n % 2 != 0 {
+    if !n.is_multiple_of(2) {
         return Err(LinalgError::Shape {
             arg: "A",
             expected: "an even order (2 states per mode)".into(),

@@ -53,8 +53,21 @@ pub fn poles(a: &Mat<f64>) -> Result<Vec<c64>, LinalgError> {
     })
 }
 
+/// A full SVD: (U, singular values, V).
+type FullSvd = (Mat<f64>, Vec<f64>, Mat<f64>);
+
+/// The system matrices (B, A, D, C) in the order the reduction works on them.
+type Bdac = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
+/// Tolerances of the reduction: rank tolerance and the norm scale of the pencil.
+#[derive(Debug, Clone, Copy)]
+struct RankTol {
+    tol: f64,
+    svlmax: f64,
+}
+
 /// Dense SVD returning (U, s, V) of an r×c matrix (full U and V).
-fn svd_full(m: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>, Mat<f64>), LinalgError> {
+fn svd_full(m: &Mat<f64>) -> Result<FullSvd, LinalgError> {
     let (r, c) = (m.nrows(), m.ncols());
     if r == 0 || c == 0 {
         return Ok((Mat::identity(r, r), vec![], Mat::identity(c, c)));
@@ -70,16 +83,9 @@ fn svd_full(m: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>, Mat<f64>), LinalgError>
 
 /// One reduction pass (`AB08NX`): returns reduced (B, A, D, C) with D of full row rank,
 /// and accumulates infinite-zero orders.
-fn reduce(
-    mut b: Mat<f64>,
-    mut a: Mat<f64>,
-    mut d: Mat<f64>,
-    mut c: Mat<f64>,
-    tol: f64,
-    svlmax: f64,
-    infz: &mut Vec<usize>,
-    first_ro: usize,
-) -> Result<(Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>), LinalgError> {
+fn reduce(bdac: Bdac, rt: RankTol, infz: &mut Vec<usize>, first_ro: usize) -> Result<Bdac, LinalgError> {
+    let (mut b, mut a, mut d, mut c) = bdac;
+    let RankTol { tol, svlmax } = rt;
     let m = b.ncols();
     let mut ro = first_ro;
     let mut iz = 0usize;
@@ -175,20 +181,18 @@ pub fn invariant_zeros(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>) -
     };
     let mut infz = Vec::new();
     // Step 1: D of full row rank.
-    let (b1, a1, d1, c1) = reduce(b.clone(), a.clone(), d.clone(), c.clone(), tol, svlmax, &mut infz, p)?;
+    let rt = RankTol { tol, svlmax };
+    let (b1, a1, d1, c1) = reduce((b.clone(), a.clone(), d.clone(), c.clone()), rt, &mut infz, p)?;
     let normal_rank = d1.nrows();
     // Step 2: dual system (Aᵀ, Cᵀ, Bᵀ, Dᵀ); D becomes square invertible.
     let (b2, a2, d2, c2) = if d1.ncols() != normal_rank {
-        let (bt, at, dt, ct) = reduce(
+        let dual = (
             c1.transpose().to_owned(),
             a1.transpose().to_owned(),
             d1.transpose().to_owned(),
             b1.transpose().to_owned(),
-            tol,
-            svlmax,
-            &mut infz,
-            d1.ncols() - normal_rank,
-        )?;
+        );
+        let (bt, at, dt, ct) = reduce(dual, rt, &mut infz, d1.ncols() - normal_rank)?;
         // back to the primal orientation
         (
             ct.transpose().to_owned(),

@@ -5,6 +5,8 @@
 //! the report itself rounds loosely (its `≈`), when the relative deviation is within the
 //! documented `rel_tol` whose reason is recorded beside the number.
 
+pub mod errors;
+
 use serde::{Deserialize, Serialize};
 
 /// One printed value with its provenance.

@@ -1,0 +1,200 @@
+//! Minimisation of the expected likelihood: the report's two-step procedure.
+//!
+//! # Purpose
+//! $\hat\alpha_* = \arg\min_\alpha J(\alpha)$ (Step 1 of the exact analysis), the bias
+//! $\hat\alpha_* - \alpha_*$ (Step 2) and the covariance $[\nabla^2 J(\hat\alpha_*)]^{-1}/T_{ID}$
+//! (Step 3).
+//!
+//! # Method
+//! 1. Each frequency parameter $\omega_i^2$ in turn by the modified gradient method (5-28):
+//!    $\alpha^{j+1} = \alpha^j - \varepsilon^j\nabla J$, with $\varepsilon^j = 1.3\varepsilon^{j-1}$
+//!    while the gradient keeps its sign and $0.2\varepsilon^{j-1}$ when it changes. The
+//!    valleys of $J$ in frequency are narrow (width ≈ $2\zeta\omega^2$, Fig. 5-3), which is
+//!    why the report treats them first and separately.
+//! 2. All parameters by Newton–Raphson (5-29) with the Jacobi-scaled Hessian. Safeguards
+//!    the report does not need from true starting values but a user's model may: a step
+//!    that does not decrease $J$ is halved (up to 30 times), and an indefinite Hessian is
+//!    regularised by adding $\lambda\,\mathrm{diag}(H)$ (Levenberg), $\lambda$ growing ×10.
+//!
+//! # Tolerances
+//! NR stops when every scaled step $|\Delta\alpha_p|\sqrt{H_{pp}}$ is below
+//! `step_tol` × $\sqrt{|J|}$-scale (see [`MinimizeOptions`]); failing to meet it within
+//! `max_nr` iterations is an [`IdentError::NoConvergence`].
+
+use super::IdentError;
+use super::ParamKind;
+use super::exact::{ExpectedLikelihood, spd_inverse};
+use faer::Mat;
+use serde::Serialize;
+
+/// Options of [`two_step`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MinimizeOptions {
+    /// Modified-gradient iterations per frequency (0 skips Step 1).
+    pub gradient_iters: usize,
+    /// Maximum Newton–Raphson iterations.
+    pub max_nr: usize,
+    /// Convergence threshold on the Hessian-scaled step, relative to the parameter's
+    /// own 1σ-per-unit-time scale: $|\Delta\alpha_p|\sqrt{H_{pp}} < $ `step_tol`.
+    pub step_tol: f64,
+}
+
+impl Default for MinimizeOptions {
+    fn default() -> Self {
+        MinimizeOptions {
+            gradient_iters: 40,
+            max_nr: 60,
+            step_tol: 1e-9,
+        }
+    }
+}
+
+/// Result of the minimisation.
+#[derive(Debug, Clone)]
+pub struct Minimum {
+    /// $\hat\alpha_*$.
+    pub alpha: Vec<f64>,
+    /// $J(\hat\alpha_*)$.
+    pub value: f64,
+    /// $J$ at the start.
+    pub value_start: f64,
+    /// $\nabla^2 J(\hat\alpha_*)$.
+    pub hessian: Mat<f64>,
+    /// $[\nabla^2 J(\hat\alpha_*)]^{-1}$ (covariance × $T_{ID}$).
+    pub inverse_hessian: Mat<f64>,
+    /// Condition number of the Jacobi-scaled Hessian.
+    pub condition: f64,
+    /// Modified-gradient iterations used (all frequencies).
+    pub gradient_iterations: usize,
+    /// Newton–Raphson iterations used.
+    pub nr_iterations: usize,
+    /// Largest final scaled gradient $|g_p|/\sqrt{H_{pp}}$.
+    pub scaled_gradient: f64,
+}
+
+/// Step 1 + Step 2 from `alpha0`.
+pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions) -> Result<Minimum, IdentError> {
+    let mut alpha = alpha0.to_vec();
+    let value_start = lik.value(&alpha);
+    let mut gradient_iterations = 0;
+    // Step 1: modified gradient on each ω² separately.
+    if opts.gradient_iters > 0 {
+        let freq: Vec<usize> = lik
+            .params()
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.kind == ParamKind::Omega2)
+            .map(|(i, _)| i)
+            .collect();
+        for &p in &freq {
+            let ev = lik.evaluate(&alpha, true);
+            let h = ev.hessian.as_ref().expect("requested")[(p, p)];
+            let mut g_prev = ev.gradient[p];
+            if g_prev == 0.0 {
+                continue;
+            }
+            // First step: a Newton step if the curvature is positive, else move by 1 % of
+            // the half-power width ζω² (≈ a1·√a0/2) downhill.
+            let a0 = alpha[p];
+            let width = 0.01 * a0.abs().max(f64::MIN_POSITIVE);
+            let mut eps = if h > 0.0 { 1.0 / h } else { width / g_prev.abs() };
+            let mut best = (lik.value(&alpha), alpha[p]);
+            for _ in 0..opts.gradient_iters {
+                gradient_iterations += 1;
+                let trial = alpha[p] - eps * g_prev;
+                if trial.is_nan() || trial <= 0.0 {
+                    eps *= 0.2;
+                    continue;
+                }
+                alpha[p] = trial;
+                let v = lik.value(&alpha);
+                if v < best.0 {
+                    best = (v, trial);
+                }
+                let g = lik.evaluate(&alpha, false).gradient[p];
+                eps *= if g * g_prev > 0.0 { 1.3 } else { 0.2 };
+                g_prev = g;
+                if g == 0.0 || (eps * g).abs() <= 1e-14 * alpha[p].abs() {
+                    break;
+                }
+            }
+            alpha[p] = best.1;
+        }
+    }
+    // Step 2: Newton–Raphson on the whole vector.
+    let n = alpha.len();
+    let mut value = lik.value(&alpha);
+    for it in 0..opts.max_nr {
+        let ev = lik.evaluate(&alpha, true);
+        let h = ev.hessian.expect("requested");
+        let g = &ev.gradient;
+        let scale: Vec<f64> = (0..n).map(|p| h[(p, p)].abs().sqrt().max(f64::MIN_POSITIVE)).collect();
+        let scaled_grad = (0..n).map(|p| g[p].abs() / scale[p]).fold(0.0, f64::max);
+        // Newton direction with Levenberg regularisation if needed.
+        let mut lambda = 0.0;
+        let step = loop {
+            let hr = Mat::<f64>::from_fn(n, n, |i, j| {
+                h[(i, j)] + if i == j { lambda * h[(i, i)].abs() } else { 0.0 }
+            });
+            match spd_inverse(&hr) {
+                Ok((inv, _)) => {
+                    break (0..n)
+                        .map(|i| -(0..n).map(|j| inv[(i, j)] * g[j]).sum::<f64>())
+                        .collect::<Vec<f64>>();
+                }
+                Err(_) if lambda < 1e8 => lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 },
+                Err(e) => return Err(e),
+            }
+        };
+        let scaled_step = (0..n).map(|p| step[p].abs() * scale[p]).fold(0.0, f64::max);
+        if scaled_step < opts.step_tol * value.abs().sqrt().max(f64::MIN_POSITIVE) || scaled_grad == 0.0 {
+            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad);
+        }
+        // Backtracking: accept the first step that does not increase J.
+        let mut t = 1.0;
+        let mut accepted = false;
+        for _ in 0..30 {
+            let trial: Vec<f64> = (0..n).map(|p| alpha[p] + t * step[p]).collect();
+            let v = lik.value(&trial);
+            if v.is_finite() && v <= value {
+                alpha = trial;
+                value = v;
+                accepted = true;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !accepted {
+            // J cannot be decreased along the Newton direction: at the minimum to rounding.
+            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad);
+        }
+    }
+    Err(IdentError::NoConvergence(format!(
+        "Newton–Raphson did not converge in {} iterations (J = {value:.6e})",
+        opts.max_nr
+    )))
+}
+
+fn finish(
+    lik: &ExpectedLikelihood,
+    alpha: Vec<f64>,
+    value: f64,
+    value_start: f64,
+    gradient_iterations: usize,
+    nr_iterations: usize,
+    scaled_gradient: f64,
+) -> Result<Minimum, IdentError> {
+    let h = lik.evaluate(&alpha, true).hessian.expect("requested");
+    let (inv, condition) = spd_inverse(&h)?;
+    Ok(Minimum {
+        alpha,
+        value,
+        value_start,
+        hessian: h,
+        inverse_hessian: inv,
+        condition,
+        gradient_iterations,
+        nr_iterations,
+        scaled_gradient,
+    })
+}
