@@ -131,6 +131,10 @@ pub struct ExpectedLikelihood {
     /// Truth residues (precomputed), and truth–truth constant.
     truth_res: Vec<Vec<f64>>,
     truth_const: f64,
+    /// The identification model's modes as given (labels, provenance) for [`Self::modes_values`].
+    model_source: Vec<crate::model::Mode>,
+    /// $R^{-1}_{ii}U_{jj}$ (row-major n_out × n_in) when R and U are diagonal.
+    weight_diag: Option<Vec<f64>>,
 }
 
 fn theta_of(structure: Structure, b: &[f64], c: &[f64]) -> Vec<f64> {
@@ -268,7 +272,15 @@ impl ExpectedLikelihood {
             params,
             truth_res: Vec::new(),
             truth_const: 0.0,
+            model_source: model.modes.clone(),
+            weight_diag: None,
         };
+        lik.weight_diag = Some(
+            (0..n_out)
+                .flat_map(|i| (0..n_in).map(move |j| (i, j)))
+                .map(|(i, j)| lik.rinv[i * n_out + i] * lik.u[j * n_in + j])
+                .collect(),
+        );
         lik.truth_res = lik
             .truth
             .iter()
@@ -285,6 +297,12 @@ impl ExpectedLikelihood {
         }
         lik.truth_const = c0;
         Ok(lik)
+    }
+
+    /// The scale of $J$: $\tfrac12\lVert(1+\varepsilon)G_*\rVert^2$, its value for a vanishing
+    /// model (used for convergence tests).
+    pub fn scale(&self) -> f64 {
+        self.truth_const.abs().max(f64::MIN_POSITIVE)
     }
 
     /// The identified parameters, in the order of α.
@@ -330,6 +348,36 @@ impl ExpectedLikelihood {
             }
         }
         alpha
+    }
+
+    /// The identification model's modes at α as modal-model modes (ω, ζ, b, c); a SISO
+    /// product $cb$ is returned as $b = cb$, $c = 1$.
+    pub fn modes_values(&self, alpha: &[f64]) -> Vec<crate::model::Mode> {
+        self.modes_at(alpha)
+            .iter()
+            .zip(&self.model_source)
+            .map(|(m, src)| {
+                let mut out = src.clone();
+                let w = m.a.0.max(0.0).sqrt();
+                out.omega_rad_per_s = w;
+                out.zeta = if w > 0.0 { m.a.1 / (2.0 * w) } else { 0.0 };
+                match self.structure {
+                    Structure::Siso => {
+                        out.b = vec![m.theta[0]];
+                        out.c = vec![1.0];
+                    }
+                    Structure::Ilas => {
+                        out.b = m.theta.clone();
+                        out.c = m.theta.clone();
+                    }
+                    Structure::NonIlas => {
+                        out.b = m.theta[..self.n_in].to_vec();
+                        out.c = m.theta[self.n_in..].to_vec();
+                    }
+                }
+                out
+            })
+            .collect()
     }
 
     /// Model modes at parameter vector `alpha` (slots not in α keep their initial values).
@@ -420,6 +468,10 @@ impl ExpectedLikelihood {
     /// $\operatorname{tr}(R^{-1} A U B^T)$ for row-major n_out × n_in matrices.
     fn beta(&self, a: &[f64], b: &[f64]) -> f64 {
         let (ni, no) = (self.n_in, self.n_out);
+        if let Some(w) = &self.weight_diag {
+            // R, U diagonal (the report's R₀I, U₀I): Σ_ij R⁻¹_ii U_jj A_ij B_ij.
+            return a.iter().zip(b).zip(w).map(|((x, y), w)| x * y * w).sum();
+        }
         let mut s = 0.0;
         for i in 0..no {
             for k in 0..no {
@@ -440,8 +492,20 @@ impl ExpectedLikelihood {
         s
     }
 
-    /// $J(\alpha)$ only.
+    /// Whether every identification-model mode at α is asymptotically stable
+    /// ($\omega^2 > 0$, $2\zeta\omega > 0$), the domain where $J$ is the $H_2$ expression
+    /// (the report: "the model must be asymptotically stable").
+    pub fn in_domain(&self, alpha: &[f64]) -> bool {
+        self.modes_at(alpha)
+            .iter()
+            .all(|m| m.a.0 > 0.0 && m.a.1 > 0.0 && m.a.0.is_finite() && m.a.1.is_finite())
+    }
+
+    /// $J(\alpha)$ only; $+\infty$ outside the stable domain ([`Self::in_domain`]).
     pub fn value(&self, alpha: &[f64]) -> f64 {
+        if !self.in_domain(alpha) {
+            return f64::INFINITY;
+        }
         let modes = self.modes_at(alpha);
         let res: Vec<Vec<f64>> = modes.iter().map(|m| self.residue(&m.theta)).collect();
         let s = 1.0 + self.eps;
@@ -700,7 +764,7 @@ fn outer(c: &[f64], b: &[f64]) -> Vec<f64> {
 /// Inverse of a symmetric positive definite Hessian with Jacobi (unit-diagonal) scaling,
 /// as the report's NR loop does ("appropriate scaling ... ones along the diagonal").
 ///
-/// Returns the inverse and the 2-norm condition number of the scaled matrix.
+/// Returns the inverse and the 1-norm condition number of the scaled matrix.
 pub fn spd_inverse(h: &Mat<f64>) -> Result<(Mat<f64>, f64), IdentError> {
     let n = h.nrows();
     let mut d = vec![0.0; n];
@@ -714,23 +778,28 @@ pub fn spd_inverse(h: &Mat<f64>) -> Result<(Mat<f64>, f64), IdentError> {
         d[i] = 1.0 / hii.sqrt();
     }
     let hs = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]) * d[i] * d[j]);
-    let ev = hs
-        .self_adjoint_eigenvalues(faer::Side::Lower)
-        .map_err(|e| IdentError::NotPositiveDefinite(format!("{e:?}")))?;
-    let (lo, hi) = ev
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-    if lo.is_nan() || lo <= 0.0 {
-        return Err(IdentError::NotPositiveDefinite(format!(
-            "smallest eigenvalue of the scaled Hessian is {lo:.3e}"
-        )));
-    }
-    let llt = hs
-        .llt(faer::Side::Lower)
-        .map_err(|e| IdentError::NotPositiveDefinite(format!("{e:?}")))?;
+    let llt = match hs.llt(faer::Side::Lower) {
+        Ok(l) => l,
+        Err(_) => {
+            let lo = hs
+                .self_adjoint_eigenvalues(faer::Side::Lower)
+                .map(|ev| ev.iter().copied().fold(f64::INFINITY, f64::min))
+                .unwrap_or(f64::NAN);
+            return Err(IdentError::NotPositiveDefinite(format!(
+                "smallest eigenvalue of the scaled Hessian is {lo:.3e}"
+            )));
+        }
+    };
     let inv_s = faer::linalg::solvers::DenseSolveCore::inverse(&llt);
+    // 1-norm condition number of the scaled Hessian (exact, from the explicit inverse).
+    let norm1 = |m: &Mat<f64>| {
+        (0..n)
+            .map(|j| (0..n).map(|i| m[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let cond = norm1(&hs) * norm1(&inv_s);
     let inv = Mat::<f64>::from_fn(n, n, |i, j| inv_s[(i, j)] * d[i] * d[j]);
-    Ok((inv, hi / lo))
+    Ok((inv, cond))
 }
 
 /// Exact stochastic errors due to measurement noise of one parameter.

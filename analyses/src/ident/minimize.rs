@@ -17,9 +17,12 @@
 //!    regularised by adding $\lambda\,\mathrm{diag}(H)$ (Levenberg), $\lambda$ growing ×10.
 //!
 //! # Tolerances
-//! NR stops when every scaled step $|\Delta\alpha_p|\sqrt{H_{pp}}$ is below
-//! `step_tol` × $\sqrt{|J|}$-scale (see [`MinimizeOptions`]); failing to meet it within
-//! `max_nr` iterations is an [`IdentError::NoConvergence`].
+//! NR stops when every Hessian-scaled step $|\Delta\alpha_p|\sqrt{H_{pp}}$ is below `step_tol`
+//! $\sqrt{J_\text{scale}}$ ($J_\text{scale} = \tfrac12\lVert G_*\rVert^2$), when no step along the
+//! Newton direction decreases $J$, or when the steps stagnate at the rounding floor of the
+//! gradient (scaled step below $10^{-6}\sqrt{J_\text{scale}}$, not shrinking, $J$ unchanged to
+//! $10^{-14}J_\text{scale}$); failing within `max_nr` iterations is an
+//! [`IdentError::NoConvergence`].
 
 use super::IdentError;
 use super::ParamKind;
@@ -124,6 +127,8 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
     // Step 2: Newton–Raphson on the whole vector.
     let n = alpha.len();
     let mut value = lik.value(&alpha);
+    let mut prev_step = f64::INFINITY;
+    let mut last_change = f64::INFINITY;
     for it in 0..opts.max_nr {
         let ev = lik.evaluate(&alpha, true);
         let h = ev.hessian.expect("requested");
@@ -146,10 +151,19 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
                 Err(e) => return Err(e),
             }
         };
+        // Converged when every Hessian-scaled step is below `step_tol` of √J_scale (the step
+        // then changes J by less than step_tol²·J_scale; at the minimum the step computed from
+        // a rounding-level gradient is O(u)·√J_scale).
         let scaled_step = (0..n).map(|p| step[p].abs() * scale[p]).fold(0.0, f64::max);
-        if scaled_step < opts.step_tol * value.abs().sqrt().max(f64::MIN_POSITIVE) || scaled_grad == 0.0 {
+        let j_scale = lik.scale();
+        // Stagnation at the rounding floor of the gradient: a small step (< 1e-6·√J_scale)
+        // that no longer shrinks and no longer changes J.
+        let stagnant =
+            scaled_step < 1e-6 * j_scale.sqrt() && scaled_step >= 0.5 * prev_step && last_change <= 1e-14 * j_scale;
+        if scaled_step < opts.step_tol * j_scale.sqrt() || scaled_grad == 0.0 || stagnant {
             return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad);
         }
+        prev_step = scaled_step;
         // Backtracking: accept the first step that does not increase J.
         let mut t = 1.0;
         let mut accepted = false;
@@ -158,6 +172,7 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
             let v = lik.value(&trial);
             if v.is_finite() && v <= value {
                 alpha = trial;
+                last_change = value - v;
                 value = v;
                 accepted = true;
                 break;
