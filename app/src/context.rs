@@ -1,10 +1,32 @@
 //! What an analysis run needs: options from the command line and the model to use.
 
 use crate::error::BadInput;
-use acoss_analyses::model::{ModalModel, ModelFormat};
+use acoss_analyses::ident::NoiseSetup;
+use acoss_analyses::model::{ModalModel, ModelFormat, OutputKind};
+use acoss_analyses::section3::{Intensities, TestSignal};
 use anyhow::Context as _;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
+
+/// Test signal on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TestSignalArg {
+    /// Test Signal 1 (white torque).
+    Ts1,
+    /// Test Signal 2 (its derivative).
+    Ts2,
+}
+
+/// Measurement type on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OutputArg {
+    /// Position (attitude) sensors.
+    Position,
+    /// Rate sensors.
+    Rate,
+    /// Accelerometers.
+    Acceleration,
+}
 
 /// Options shared by every analysis (not all analyses use all of them).
 #[derive(Debug, Clone, Default, Args)]
@@ -12,6 +34,37 @@ pub struct AnalysisOptions {
     /// Use this model file (TOML or JSON, see the README) instead of the embedded one.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
+    /// Identification time T_ID in seconds (identifiability analyses; default: the item's,
+    /// 1 s for Tables 6-1..6-4, 300 s for Tables 6-5, 6-6 and Figs 5-8..5-13).
+    #[arg(long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
+    pub t_id: Option<f64>,
+    /// Test-signal intensity U0 at the test signal's own level (default: Table 3-2's U1 or U2).
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub u0: Option<f64>,
+    /// Measurement-noise intensity R0 at the sensor's own level (default: Table 3-2's R1, R2, R3).
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub r0: Option<f64>,
+    /// Process-noise intensity W0 at the test-signal level (default: 0.01 U0).
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub w0: Option<f64>,
+    /// Test signal of the identification experiment (default: the item's).
+    #[arg(long = "test-signal", value_enum)]
+    pub test_signal: Option<TestSignalArg>,
+    /// Measurement type (default: the item's).
+    #[arg(long, value_enum)]
+    pub output: Option<OutputArg>,
+}
+
+impl AnalysisOptions {
+    /// Whether any identification option was given.
+    pub fn has_ident_options(&self) -> bool {
+        self.t_id.is_some()
+            || self.u0.is_some()
+            || self.r0.is_some()
+            || self.w0.is_some()
+            || self.test_signal.is_some()
+            || self.output.is_some()
+    }
 }
 
 /// A model together with where it came from.
@@ -89,5 +142,40 @@ impl Ctx {
     /// can be compared.
     pub fn uses_report_inputs(&self) -> bool {
         self.model_override.is_none()
+    }
+
+    /// The identification setup: the item's defaults (`ts`, `output`, `t_id_s`, Table 3-2
+    /// intensities, W₀ = 0.01 U₀) with the command-line options applied. Values out of range
+    /// are a [`BadInput`] naming the option.
+    pub fn noise_setup(&self, ts: TestSignal, output: OutputKind, t_id_s: f64) -> anyhow::Result<NoiseSetup> {
+        let o = &self.options;
+        let ts = match o.test_signal {
+            Some(TestSignalArg::Ts1) => TestSignal::Ts1,
+            Some(TestSignalArg::Ts2) => TestSignal::Ts2,
+            None => ts,
+        };
+        let output = match o.output {
+            Some(OutputArg::Position) => OutputKind::Position,
+            Some(OutputArg::Rate) => OutputKind::Rate,
+            Some(OutputArg::Acceleration) => OutputKind::Acceleration,
+            None => output,
+        };
+        let int = Intensities::table_3_2();
+        let u0 = o.u0.unwrap_or(int.u(ts));
+        let setup = NoiseSetup {
+            t_id_s: o.t_id.unwrap_or(t_id_s),
+            u0,
+            r0: o.r0.unwrap_or(int.r(output)),
+            w0: o.w0.unwrap_or(0.01 * u0),
+            test_signal: ts,
+            output,
+        };
+        setup.validate().map_err(|e| BadInput(format!("option {e}")))?;
+        Ok(setup)
+    }
+
+    /// Whether printed values can be compared: the report's model and exactly `report`.
+    pub fn compare_printed(&self, setup: &NoiseSetup, report: &NoiseSetup) -> bool {
+        self.uses_report_inputs() && setup == report
     }
 }

@@ -189,6 +189,14 @@ impl Figure {
     pub fn validate(&self) -> Result<(), String> {
         let mut names = std::collections::BTreeSet::new();
         for p in &self.panels {
+            if p.y_axis.scale == Scale::Log10 {
+                // The renderers draw linear y axes only; log quantities are plotted as
+                // dB or log₁₀ values by the caller (which names the transform in the label).
+                return Err(format!(
+                    "figure {}: panel `{}` asks for a log y axis (plot log₁₀ values on a linear axis)",
+                    self.id, p.name
+                ));
+            }
             for s in &p.series {
                 if s.y.len() != self.x.len() {
                     return Err(format!(

@@ -176,6 +176,22 @@ fn log_ticks(range: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
     (major, minor)
 }
 
+/// A linear tick label with as many decimals as the step needs (no `1.4000000000000001`).
+pub fn linear_tick_label(v: f64, step: f64) -> String {
+    let decimals = if step > 0.0 && step < 1.0 {
+        (-step.log10()).ceil().max(0.0) as usize + 1
+    } else {
+        0
+    };
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
 fn linear_ticks(range: (f64, f64), step: f64) -> Vec<f64> {
     let first = (range.0 / step).ceil() as i64;
     let last = (range.1 / step).floor() as i64;
@@ -227,7 +243,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
                 let x = map.x(v);
                 major_lines.push(vec![[x, 0.0], [x, h]]);
                 tick_pos.push([x, h + 16.0]);
-                tick_lbl.push(format!("{v}"));
+                tick_lbl.push(linear_tick_label(v, step));
             }
         }
     }
@@ -239,7 +255,7 @@ fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Resul
         let y = map.y(v);
         major_lines.push(vec![[0.0, y], [w, y]]);
         tick_pos.push([-34.0, y]);
-        tick_lbl.push(format!("{v}"));
+        tick_lbl.push(linear_tick_label(v, ystep));
     }
     rec.log_static(
         format!("{base}/grid/minor"),
@@ -467,6 +483,14 @@ mod tests {
         assert!((d[1][0][0] - 15.0).abs() < 1e-4);
         let on: f32 = d.iter().map(|s| s.last().unwrap()[0] - s[0][0]).sum();
         assert!((on - 70.0).abs() < 1e-3, "{on}");
+    }
+
+    #[test]
+    fn linear_tick_labels_are_clean() {
+        assert_eq!(linear_tick_label(1.4000000000000001, 0.2), "1.4");
+        assert_eq!(linear_tick_label(-120.0, 20.0), "-120");
+        assert_eq!(linear_tick_label(0.05, 0.05), "0.05");
+        assert_eq!(linear_tick_label(-0.0000000001, 0.5), "0");
     }
 
     #[test]

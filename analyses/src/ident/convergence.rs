@@ -312,6 +312,39 @@ pub fn damping_gain_region(zeta: f64, p: &[f64], q: &[f64]) -> Result<DampingGai
     })
 }
 
+/// The positive-definiteness boundary $v(u)$ of Fig. 5-4 from the exact Hessian, by
+/// bisection at each `u` (NaN where no boundary lies in (0, 10)).
+pub fn pd_boundary(zeta: f64, u: &[f64]) -> Result<Vec<f64>, IdentError> {
+    let truth = siso(1.0, zeta, 1.0);
+    let opts = ExactOptions {
+        free: Some(vec![FreeKind::TwoZetaOmega, FreeKind::Influence]),
+        ..ExactOptions::position(1.0, 1.0)
+    };
+    let lik = ExpectedLikelihood::new(&truth, &truth, &opts)?;
+    let a1 = 2.0 * zeta;
+    let det = |u: f64, v: f64| {
+        let h = lik.evaluate(&[u * a1, v], true).hessian.expect("requested");
+        h[(0, 0)] * a1 * a1 * h[(1, 1)] - (h[(0, 1)] * a1).powi(2)
+    };
+    Ok(u.iter()
+        .map(|&uu| {
+            if uu <= 0.0 || det(uu, 10.0) <= 0.0 || det(uu, 1e-9) > 0.0 {
+                return f64::NAN;
+            }
+            let (mut lo, mut hi) = (1e-9, 10.0);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if det(uu, mid) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

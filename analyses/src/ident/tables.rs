@@ -455,12 +455,12 @@ pub fn table_6_5(
                 kind: ErrKind::Rel,
             };
             let mut e = entry(key, v, cell.as_ref().map(|c| (c, false, note)), 0.0);
-            if let Some(c) = col {
-                // The printed mode must be the worst one too.
-                e.note = Some(format!("printed worst mode {}; {}", c.mode, e.note.unwrap_or_default()));
-                if c.mode.parse::<u32>().ok() != Some(worst) {
-                    e.agrees = Some(false);
-                }
+            // The printed worst mode must be acoss's worst mode too.
+            if let Some(c) = col
+                && c.mode.parse::<u32>().ok() != Some(worst)
+            {
+                e.agrees = Some(false);
+                e.note = Some(format!("printed worst mode {} differs from acoss's {worst}", c.mode));
             }
             entries.push(e);
         }

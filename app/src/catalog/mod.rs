@@ -1,6 +1,7 @@
 //! The catalogue of named analyses: every figure and table acoss reproduces (or says why it
 //! cannot), with the source item it corresponds to and the function that computes it.
 
+pub mod ident;
 pub mod sigma;
 pub mod table_3_2;
 
@@ -113,6 +114,7 @@ pub fn entries() -> Vec<Entry> {
     let mut v = Vec::new();
     v.extend(sigma::entries());
     v.extend(table_3_2::entries());
+    v.extend(ident::entries());
     v.extend(not_possible());
     v
 }
