@@ -287,3 +287,70 @@ fn table_6_7_close_mode_increase() {
 fn tolerances_documented() {
     assert_eq!(TOL_APPROX, 1e-3);
 }
+
+/// The exact Hessian reduces to the one-mode-at-a-time one for well-separated modes: the
+/// exact measurement-noise errors (Table 6-4's analysis) of every advanced mode whose
+/// nearest neighbour is more than 5·2ζ away in Δω/ω equal the approximate ones
+/// (Table 5-4b) to 1 % (the neglected pair terms are O((2ζω/Δω)²) ≤ 4 %, in practice < 1 %).
+#[test]
+fn exact_reduces_to_approximate_for_separated_modes() {
+    let adv = model("acoss2-advanced");
+    let exact = tables::exact_mode_errors(&adv, &report()).unwrap();
+    let approx = acoss_analyses::ident::approx::approximate_errors(&adv, &report()).unwrap();
+    let sorted = adv.sorted_by_frequency();
+    let mut checked = 0;
+    for (i, m) in sorted.modes.iter().enumerate() {
+        let near = sorted
+            .modes
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, o)| (o.omega_rad_per_s - m.omega_rad_per_s).abs() / m.omega_rad_per_s)
+            .fold(f64::INFINITY, f64::min);
+        if near < 5.0 * 2.0 * m.zeta {
+            continue;
+        }
+        let a = approx.iter().find(|a| a.mode == m.id).unwrap();
+        for &(kind, _, e) in &exact[&m.id] {
+            let p = a.param(kind).unwrap();
+            if p.eliminated {
+                assert_eq!(e, 0.0);
+                continue;
+            }
+            assert!(
+                (e / p.abs.r - 1.0).abs() < 0.01,
+                "mode {} {:?}: exact {e:e} approx {:e}",
+                m.id,
+                kind,
+                p.abs.r
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 40, "{checked}");
+}
+
+/// (6-2) and the mode 9/10 discussion of Section 6: identification times for a relative
+/// transfer-function error below 1 (and 0.1) from the Table 6-1a/6-2 errors: mode 10 one
+/// axis ≈ 87 s, mode 9 ≈ 12 s and 1200 s, mode 10 all axes ≈ 112 s (the report rounds:
+/// within 5 %).
+#[test]
+fn identification_times_of_section_6() {
+    use acoss_analyses::ident::Structure;
+    use acoss_analyses::ident::tf_error::{tf_relative_error, time_for};
+    let base = model("acoss2-baseline");
+    let roll = base.with_modes(&base.group("roll").unwrap().modes.clone()).siso(0, 0);
+    let acc = acoss_analyses::ident::approx::approximate_errors(&roll, &report()).unwrap();
+    let t = |acc: &[acoss_analyses::ident::approx::ModeAccuracy], id: u32, s: Structure| {
+        tf_relative_error(acc.iter().find(|a| a.mode == id).unwrap(), s, |b| b.t)
+    };
+    let t10 = time_for(t(&acc, 10, Structure::Ilas), 1.0, 1.0);
+    let t9 = time_for(t(&acc, 9, Structure::Ilas), 1.0, 1.0);
+    let t9_01 = time_for(t(&acc, 9, Structure::Ilas), 1.0, 0.1);
+    assert!((t10 / 87.0 - 1.0).abs() < 0.05, "{t10}");
+    assert!((t9 / 12.0 - 1.0).abs() < 0.05, "{t9}");
+    assert!((t9_01 / 1200.0 - 1.0).abs() < 0.05, "{t9_01}");
+    let all = acoss_analyses::ident::approx::approximate_errors(&base, &report()).unwrap();
+    let t10_all = time_for(t(&all, 10, Structure::Ilas), 1.0, 1.0);
+    assert!((t10_all / 112.0 - 1.0).abs() < 0.05, "{t10_all}");
+}

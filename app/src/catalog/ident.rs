@@ -1211,9 +1211,26 @@ fn fig_errors(ctx: &Ctx, default_model: &str) -> anyhow::Result<Product> {
         json!({"setup": setup_json(&setup), "model": model_json(&lm)}),
     );
     j.insert("headline".into(), json!({"max_relative_error": csv_max, "tf_re": tf}));
-    j.insert(
-        "comparison".into(),
-        json!("the printed values are compared in table-6-2 / table-6-3"),
-    );
+    let comparison = if default_model == BASELINE && ctx.uses_report_inputs() {
+        // Section 6 (6-2): identification times for TF_re < 1 / 0.1 from Tables 6-1a and 6-2.
+        let report = NoiseSetup::report(TestSignal::Ts1, OutputKind::Position);
+        let roll_ids = model.group("roll").map(|g| g.modes.clone()).unwrap_or_default();
+        let roll = approximate_errors(&model.with_modes(&roll_ids).siso(0, 0), &report).map_err(ident_err)?;
+        let all = approximate_errors(model, &report).map_err(ident_err)?;
+        let tf = |acc: &[acoss_analyses::ident::approx::ModeAccuracy], id: u32| {
+            acc.iter()
+                .find(|a| a.mode == id)
+                .map_or(f64::NAN, |a| tf_relative_error(a, Structure::Ilas, |b| b.t))
+        };
+        json!([
+            {"report": "mode 10, roll axis: T_ID for TF_re < 1 ≈ 87 s (6-2)", "printed_s": 87.0, "acoss_s": time_for(tf(&roll, 10), 1.0, 1.0)},
+            {"report": "mode 10, roll axis: 87 × 10² = 8700 s for TF_re < 0.1", "printed_s": 8700.0, "acoss_s": time_for(tf(&roll, 10), 1.0, 0.1)},
+            {"report": "mode 9: roughly 12 s and 1200 s for TF_re < 1 and < 0.1", "printed_s": [12.0, 1200.0], "acoss_s": [time_for(tf(&roll, 9), 1.0, 1.0), time_for(tf(&roll, 9), 1.0, 0.1)]},
+            {"report": "mode 10, all axes (Table 6-2): ≈ 112 s", "printed_s": 112.0, "acoss_s": time_for(tf(&all, 10), 1.0, 1.0)},
+        ])
+    } else {
+        json!("the printed values are compared in table-6-2 / table-6-3")
+    };
+    j.insert("comparison".into(), comparison);
     Ok(Product::Figure(Box::new(fig), Value::Object(j)))
 }
