@@ -14,6 +14,7 @@
 
 pub mod freq;
 pub mod ident;
+pub mod likelihood;
 pub mod linalg;
 pub mod lti;
 pub mod model;

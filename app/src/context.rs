@@ -2,6 +2,7 @@
 
 use crate::error::BadInput;
 use acoss_analyses::ident::NoiseSetup;
+use acoss_analyses::likelihood::{Discretization, KalmanSetup};
 use acoss_analyses::model::{ModalModel, ModelFormat, OutputKind};
 use acoss_analyses::section3::{Intensities, TestSignal};
 use anyhow::Context as _;
@@ -53,12 +54,38 @@ pub struct AnalysisOptions {
     /// Measurement type (default: the item's).
     #[arg(long, value_enum)]
     pub output: Option<OutputArg>,
+    /// Likelihood sweeps: the truth mode whose frequency and damping are swept (default 9).
+    #[arg(long = "mode", value_name = "ID")]
+    pub sweep_mode: Option<u32>,
+    /// Likelihood sweeps: sample rate in Hz (default 200, Table 3-2).
+    #[arg(long = "sample-rate", value_name = "HZ", allow_negative_numbers = true)]
+    pub sample_rate_hz: Option<f64>,
+    /// Likelihood sweeps: process-noise intensity assumed by the Kalman filter (default: the
+    /// truth's W0; 0 = no filter).
+    #[arg(long = "w0-filter", value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub w0_filter: Option<f64>,
+    /// Likelihood sweeps: exact zero-order hold or the report's small-T forms (4-5a,b).
+    #[arg(long, value_enum)]
+    pub discretization: Option<DiscretizationArg>,
+}
+
+/// Discretisation on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DiscretizationArg {
+    /// Exact zero-order hold.
+    Exact,
+    /// A = I + FT, B = GT (4-5a,b).
+    SmallT,
 }
 
 impl AnalysisOptions {
     /// Whether any identification option was given.
     pub fn has_ident_options(&self) -> bool {
         self.t_id.is_some()
+            || self.sweep_mode.is_some()
+            || self.sample_rate_hz.is_some()
+            || self.w0_filter.is_some()
+            || self.discretization.is_some()
             || self.u0.is_some()
             || self.r0.is_some()
             || self.w0.is_some()
@@ -115,6 +142,9 @@ pub struct Ctx {
     pub options: AnalysisOptions,
     /// The `--model` override, loaded and validated.
     pub model_override: Option<LoadedModel>,
+    /// Whether long analyses draw their own progress bar (off under `reproduce`, which
+    /// has one for the whole run).
+    pub show_progress: bool,
 }
 
 impl Ctx {
@@ -127,6 +157,7 @@ impl Ctx {
         Ok(Ctx {
             options,
             model_override,
+            show_progress: true,
         })
     }
 
@@ -169,6 +200,40 @@ impl Ctx {
             w0: o.w0.unwrap_or(0.01 * u0),
             test_signal: ts,
             output,
+        };
+        setup.validate().map_err(|e| BadInput(format!("option {e}")))?;
+        Ok(setup)
+    }
+
+    /// The likelihood setup: `base` (the item's defaults) with the options applied.
+    pub fn kalman_setup(&self, base: KalmanSetup) -> anyhow::Result<KalmanSetup> {
+        let o = &self.options;
+        if o.test_signal == Some(TestSignalArg::Ts2) {
+            return Err(BadInput(
+                "option --test-signal = ts2: the likelihood sweeps use a white test signal (Test Signal 1)".into(),
+            )
+            .into());
+        }
+        let t = match o.sample_rate_hz {
+            Some(hz) if !(hz.is_finite() && hz > 0.0) => {
+                return Err(BadInput(format!("option --sample-rate = {hz}: must be finite and > 0")).into());
+            }
+            Some(hz) => 1.0 / hz,
+            None => base.sample_time_s,
+        };
+        let w0 = o.w0.unwrap_or(base.w0_truth);
+        let setup = KalmanSetup {
+            sample_time_s: t,
+            u0: o.u0.unwrap_or(base.u0),
+            r0: o.r0.unwrap_or(base.r0),
+            w0_truth: w0,
+            w0_filter: o.w0_filter.unwrap_or(if o.w0.is_some() { w0 } else { base.w0_filter }),
+            t_id_s: o.t_id.unwrap_or(base.t_id_s),
+            discretization: match o.discretization {
+                Some(DiscretizationArg::Exact) => Discretization::Exact,
+                Some(DiscretizationArg::SmallT) => Discretization::SmallT,
+                None => base.discretization,
+            },
         };
         setup.validate().map_err(|e| BadInput(format!("option {e}")))?;
         Ok(setup)

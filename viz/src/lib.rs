@@ -13,6 +13,7 @@ pub mod freq;
 pub mod png;
 pub mod readback;
 pub mod rrd;
+pub mod surface;
 
 use std::path::Path;
 

@@ -9,7 +9,7 @@ use std::sync::Once;
 
 static FONT: Once = Once::new();
 
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     FONT.call_once(|| {
         // The font is embedded at build time; failure would be a corrupt asset.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, acoss_assets::FONT_SANS);
@@ -27,7 +27,7 @@ pub enum PngError {
     Encode(String, String),
 }
 
-fn draw_err<E: std::fmt::Debug>(id: &str) -> impl Fn(E) -> PngError + '_ {
+pub(crate) fn draw_err<E: std::fmt::Debug>(id: &str) -> impl Fn(E) -> PngError + '_ {
     move |e| PngError::Draw(id.to_string(), format!("{e:?}"))
 }
 
@@ -86,7 +86,8 @@ fn axis_desc(a: &Axis) -> String {
     a.title()
 }
 
-fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel: &Panel) -> Result<(), PngError> {
+/// Draws one panel of `fig` into `area`.
+pub fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel: &Panel) -> Result<(), PngError> {
     let id = fig.id.as_str();
     let (x0, x1) = fig.x_axis.range;
     let (y0, y1) = panel.y_axis.range;
@@ -109,7 +110,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
                 .y_desc(axis_desc(&panel.y_axis))
                 .x_label_formatter(&|v| format_tick(*v))
                 .y_labels(ny)
-                .y_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.dec$}", dec = ((-ystep.log10()).ceil().max(0.0) as usize)))
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 15))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -126,14 +127,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
                         .map_err(draw_err(id))?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(draw_err(id))?;
+            draw_legend(&mut chart, id)?;
         }
         Scale::Linear => {
             let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(draw_err(id))?;
@@ -157,17 +151,25 @@ fn draw_panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, fig: &Figure, panel:
                         .map_err(draw_err(id))?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(draw_err(id))?;
+            draw_legend(&mut chart, id)?;
         }
     }
     Ok(())
+}
+
+/// The legend box every chart uses (upper right, translucent white, black border).
+pub(crate) fn draw_legend<'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, CT>,
+    id: &str,
+) -> Result<(), PngError> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(draw_err(id))
 }
 
 fn marker_text(m: &crate::figure::Marker) -> Text<'static, (f64, f64), String> {

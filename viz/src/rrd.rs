@@ -199,8 +199,14 @@ fn linear_ticks(range: (f64, f64), step: f64) -> Vec<f64> {
 }
 
 fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Result<(), RrdError> {
+    log_panel_at(rec, fig, panel, &format!("panels/{}", panel.name))
+}
+
+/// Logs one panel of `fig` (frame, grid, ticks, curves, legend, markers) below `base`; the
+/// 2-D view showing it should use [`panel_bounds`].
+pub fn log_panel_at(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel, base: &str) -> Result<(), RrdError> {
     let id = fig.id.as_str();
-    let base = format!("panels/{}", panel.name);
+    let base = base.to_string();
     let map = FrameMap::new(fig, panel);
     let (w, h) = (FRAME_W, FRAME_H);
 

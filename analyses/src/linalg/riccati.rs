@@ -458,7 +458,23 @@ pub fn dare_g(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolutio
     dare_core(a, &symmetrize(g), &symmetrize(q))
 }
 
-fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution, LinalgError> {
+/// The structure-preserving doubling iteration alone for $X = A^TXA - A^TXG(I+GX)^{-1}...$,
+/// i.e. the DARE in $G$-form of [`dare_g`], without the Hewer refinement and the
+/// diagnostics: for small problems solved many times (a likelihood sweep calls it once per
+/// grid point). Inputs are not validated beyond shapes; the caller owns the problem. The
+/// iteration stops at a relative step of $10n\,u$; a stagnating or diverging iteration is an
+/// error, as in [`dare_g`].
+pub fn dare_g_fast(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>, LinalgError> {
+    check_square("A", a)?;
+    let n = a.nrows();
+    check_shape("G", g, n, n, "same as A")?;
+    check_shape("Q", q, n, n, "same as A")?;
+    let (x, _, _) = sda(a, g, q)?;
+    Ok(x)
+}
+
+/// SDA iterations: returns (X, iterations, last relative step).
+fn sda(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<(Mat<f64>, usize, f64), LinalgError> {
     let n = a.nrows();
     let id = Mat::<f64>::identity(n, n);
     let mut ak = a.clone();
@@ -498,6 +514,12 @@ fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             ),
         });
     }
+    Ok((hk, iterations, last))
+}
+
+fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution, LinalgError> {
+    let (hk, iterations, _) = sda(a, g, q)?;
+    let n = a.nrows();
     let mut x = hk;
     let (mut res, mut ac) = dare_residual(a, g, q, &x);
     let mut rel = dare_rel(a, q, &x, &res);

@@ -2,6 +2,7 @@
 //! cannot), with the source item it corresponds to and the function that computes it.
 
 pub mod ident;
+pub mod likelihood;
 pub mod sigma;
 pub mod table_3_2;
 
@@ -87,6 +88,8 @@ pub enum Product {
     Figure(Box<Figure>, Value),
     /// A table.
     Table(Table),
+    /// A surface over a 2-D grid (3-D mesh, heat map, slices) and its JSON record.
+    Surface(Box<acoss_viz::surface::SurfaceFigure>, Value),
 }
 
 /// The function computing an item.
@@ -115,6 +118,7 @@ pub fn entries() -> Vec<Entry> {
     v.extend(sigma::entries());
     v.extend(table_3_2::entries());
     v.extend(ident::entries());
+    v.extend(likelihood::entries());
     v.extend(not_possible());
     v
 }

@@ -8,7 +8,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// Runs `acoss reproduce`.
 pub fn run(args: ReproduceArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
-    let ctx = Ctx::new(AnalysisOptions::default())?;
+    let mut ctx = Ctx::new(AnalysisOptions::default())?;
+    ctx.show_progress = false;
     let todo: Vec<_> = entries()
         .into_iter()
         .filter(|e| e.run.is_some())
