@@ -67,6 +67,41 @@ pub struct AnalysisOptions {
     /// Likelihood sweeps: exact zero-order hold or the report's small-T forms (4-5a,b).
     #[arg(long, value_enum)]
     pub discretization: Option<DiscretizationArg>,
+    /// Loop analysis (Figs 6-6..6-19, nyquist-*): desired LQG loop bandwidth in rad/s
+    /// (default 30, Section 6 Step 1).
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub bandwidth: Option<f64>,
+    /// Loop analysis: the recovery parameter q of the final LQG design (default 1e9, the
+    /// report's last value).
+    #[arg(long = "q", value_name = "Q", allow_negative_numbers = true)]
+    pub q: Option<f64>,
+    /// Loop analysis: ROM frequency cutoff in rad/s (default 100, Section 6 "Reduced-Order Model").
+    #[arg(long = "rom-cutoff", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub rom_cutoff: Option<f64>,
+    /// Loop analysis: drop modes whose peak gain is below this fraction of the largest
+    /// (default 2e-4).
+    #[arg(long = "rom-tol", value_name = "FRACTION", allow_negative_numbers = true)]
+    pub rom_tol: Option<f64>,
+    /// Baseline loops (Fig. 6-1, nyquist-baseline): rate-feedback gain per axis (default 1e5).
+    #[arg(long = "rate-gain", value_name = "GAIN", allow_negative_numbers = true)]
+    pub rate_gain: Option<f64>,
+    /// nyquist-baseline: rate feedback k·I on rate sensors (the report's design) or the
+    /// lead-lag 1e7(s+1)/(s+100)·I on attitude.
+    #[arg(long = "baseline-loop", value_enum)]
+    pub baseline_loop: Option<BaselineLoopArg>,
+    /// Nyquist items: multiply the compensator by this factor (e.g. to make the loop
+    /// unstable on purpose; default 1).
+    #[arg(long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
+    pub gain_scale: Option<f64>,
+}
+
+/// The baseline loop of `nyquist-baseline`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BaselineLoopArg {
+    /// Rate feedback k·I on rate sensors.
+    Rate,
+    /// 1e7(s+1)/(s+100)·I on attitude (position) sensors.
+    LeadLag,
 }
 
 /// Discretisation on the command line.

@@ -10,6 +10,7 @@ pub mod csv;
 pub mod figure;
 pub mod files;
 pub mod freq;
+pub mod plane;
 pub mod png;
 pub mod readback;
 pub mod rrd;

@@ -51,6 +51,11 @@ pub struct FrameMap {
 }
 
 impl FrameMap {
+    /// The map of one panel of a figure.
+    pub fn for_panel(fig: &Figure, panel: &Panel) -> Self {
+        Self::new(fig, panel)
+    }
+
     fn new(fig: &Figure, panel: &Panel) -> Self {
         FrameMap {
             x_scale: fig.x_axis.scale,
@@ -396,7 +401,7 @@ pub fn log_panel_at(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel, b
 }
 
 /// Centre and height of the k-th legend entry (two per row below the frame).
-fn legend_slot(k: usize) -> (f32, f32) {
+pub fn legend_slot(k: usize) -> (f32, f32) {
     let col = (k % 2) as f32;
     let row = (k / 2) as f32;
     (FRAME_W * (0.25 + 0.5 * col), FRAME_H + 84.0 + 56.0 * row)
@@ -434,15 +439,20 @@ pub fn figure_blueprint(fig: &Figure) -> BlueprintSpec {
     } else {
         Node::vertical(views, vec![1.0; n])
     };
-    let text = Node::View(ViewSpec::new(
-        ViewKind::TextDocument,
-        "About this figure",
-        "/description",
-    ));
+    let text = description_view();
     BlueprintSpec {
         root: Node::horizontal(vec![left, text], vec![3.0, 1.0]),
         time_panel: TimePanel::default(),
     }
+}
+
+/// The text panel that every figure's blueprint carries beside its plots.
+pub fn description_view() -> Node {
+    Node::View(ViewSpec::new(
+        ViewKind::TextDocument,
+        "About this figure",
+        "/description",
+    ))
 }
 
 /// A deterministic recording id derived from the figure id (same command, same ids).

@@ -9,7 +9,7 @@ use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
 use crate::figure::{Axis, Figure, Scale};
 use crate::files::Outputs;
 use crate::png::{PngError, draw_err, draw_legend, draw_panel, encode_png, ensure_font};
-use crate::rrd::{RrdError, log_panel_at, panel_bounds, recording_id};
+use crate::rrd::{RrdError, description_view, log_panel_at, panel_bounds, recording_id};
 use crate::{PNG_WIDTH, VizError, json_bytes};
 use plotters::prelude::*;
 use plotters::style::Color as _;
@@ -216,11 +216,7 @@ fn blueprint(sf: &SurfaceFigure) -> BlueprintSpec {
         .collect();
     let n = slices.len().max(1);
     let mid = Node::vertical(slices, vec![1.0; n]);
-    let text = Node::View(ViewSpec::new(
-        ViewKind::TextDocument,
-        "About this figure",
-        "/description",
-    ));
+    let text = description_view();
     BlueprintSpec {
         root: Node::horizontal(vec![left, mid, text], vec![2.2, 2.0, 1.0]),
         time_panel: TimePanel::default(),

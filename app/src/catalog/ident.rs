@@ -840,7 +840,7 @@ const BOUNDS_SPECS: &[BoundsSpec] = &[
     BoundsSpec {
         id: "fig-5-11",
         reproduces: "ACOSS-16 Fig. 5-11",
-        note: "published advanced modes only; the LQG design's 1/k comes with the loop-analysis work",
+        note: "published advanced modes only; 1/σ̄(K) of the Section 6 LQG design (ROM of the published modes)",
         model: ADVANCED,
         output: OutputKind::Position,
         caption: "Approximate Identification Results for Advanced Concept: Position Measurements",
@@ -931,6 +931,20 @@ fn fig_bounds(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
             style: Style::reference(Dash::Solid, REFERENCE_COLORS[3]),
         });
     }
+    if spec.model == ADVANCED && ctx.uses_report_inputs() {
+        has_k = true;
+        let (inv, q) = super::control::advanced_inverse_gain(ctx, &omega)?;
+        refs.push(Reference {
+            overlay: Overlay {
+                name: format!("1/σ̄(K) (LQG design, q = {q:.0e})"),
+                formula: "1/sigma_max(K(jω))".into(),
+                values: inv,
+                test_signal: None,
+            },
+            csv_name: "inverse_gain_db".into(),
+            style: Style::reference(Dash::Solid, REFERENCE_COLORS[3]),
+        });
+    }
     // Mode peaks against the bounds (TS1 and TS2 ℓa at each mode).
     let s1 = sigma.curve(0);
     let mut peaks = Vec::new();
@@ -968,10 +982,10 @@ fn fig_bounds(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
         lr[0],
         lr[1],
         spec.output.as_str(),
-        if has_k {
+        if has_k && spec.model == BASELINE {
             "Solid grey: 1/k of the nominal rate-feedback design (k = 1e5, Section 6), 1/(kω) at the position level."
-        } else if spec.model == ADVANCED {
-            "The advanced concept's nominal 1/k is the LQG design of Section 6, computed by the loop-analysis work; not drawn here."
+        } else if has_k {
+            "Solid grey: 1/σ̄(K(jω)) of the Section 6 LQG compensator (`fig-6-17`; 16-mode ROM of the published modes, q = 1e9): modes above it have loop gain above 1."
         } else {
             ""
         }

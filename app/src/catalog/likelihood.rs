@@ -1,13 +1,13 @@
 //! Expected-likelihood surfaces of ACOSS-16 Section 4 (Figs 4-4..4-6) and their extensions:
 //! the 3×3 advanced concept and a broad frequency sweep.
 
-use super::{Entry, Kind, Product, Status, json_header};
+use super::{Entry, Kind, Product, Status, json_header, nice_step};
 use crate::context::{Ctx, LoadedModel};
 use crate::error::BadInput;
 use acoss_analyses::ident::bias::{order_mismatch_b2_bias, order_mismatch_w2_bias};
 use acoss_analyses::likelihood::expected::KalmanLikelihood;
 use acoss_analyses::likelihood::sweep::{Minimum, Surface, coupling, minima, sweep, with_mode};
-use acoss_analyses::likelihood::{KalmanSetup, LikelihoodError};
+use acoss_analyses::likelihood::{Discretization, KalmanSetup, LikelihoodError};
 use acoss_viz::figure::{Axis, Figure, Marker, Panel, Series, Style};
 use acoss_viz::surface::{SurfaceFigure, SurfacePoint};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -158,7 +158,7 @@ fn setup_json(s: &KalmanSetup) -> Value {
     json!({
         "sample_time_s": s.sample_time_s, "sample_rate_hz": 1.0 / s.sample_time_s, "u0": s.u0, "r0": s.r0,
         "w0_truth": s.w0_truth, "w0_filter": s.w0_filter, "t_id_s": s.t_id_s,
-        "discretization": format!("{:?}", s.discretization),
+        "discretization": s.discretization,
     })
 }
 
@@ -321,21 +321,6 @@ fn dip_stems(
         }],
         x,
     })
-}
-
-fn nice_step(x: f64) -> f64 {
-    let e = 10f64.powf(x.log10().floor());
-    let m = x / e;
-    let k = if m <= 1.0 {
-        1.0
-    } else if m <= 2.0 {
-        2.0
-    } else if m <= 5.0 {
-        5.0
-    } else {
-        10.0
-    };
-    k * e
 }
 
 fn run(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
@@ -599,7 +584,7 @@ fn run(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
         None => String::new(),
     };
     let desc = format!(
-        "## {id} — {}\n\nReproduces **{}** in kind: the expected negative log likelihood I*(ω, ζ) (4-11b)′ of a one-mode identification model (mode {mode_id}'s influence coefficients fixed at their truth values) against the **{}** truth `{}` ({} modes, {}×{}), sampled at {:.0} Hz ({:?}), U = {:e}, R = {:e}, truth process noise W* = {:e}, filter designed with W_d = {:e}{}.\n\nLeft: the surface log₁₀(1 + (I* − min)/(10⁻⁴·span)) in 3-D and as a colour-banded heat map (truth red, minimum white, other local minima orange); middle: slices through the minimum.{}\n\n**Minimum nearest the truth:** {}.\n\n**Differs from the report:** the report's 14-mode Shuttle/RMS truth and its first mode (ω* = 0.5692 rad/s) are not public; the published ACOSS modes are used instead.\n",
+        "## {id} — {}\n\nReproduces **{}** in kind: the expected negative log likelihood I*(ω, ζ) (4-11b)′ of a one-mode identification model (mode {mode_id}'s influence coefficients fixed at their truth values) against the **{}** truth `{}` ({} modes, {}×{}), sampled at {:.0} Hz ({}), U = {:e}, R = {:e}, truth process noise W* = {:e}, filter designed with W_d = {:e}{}. Grid: {} × {} points, ω {:.4}..{:.4} rad/s ({}), ζ {:.5}..{:.5}.\n\nLeft: the surface log₁₀(1 + (I* − min)/(10⁻⁴·span)) in 3-D and as a colour-banded heat map (truth red, minimum white, other local minima orange); middle: slices through the minimum.{}\n\n**Minimum nearest the truth:** {}.\n\n**Differs from the report:** the report's 14-mode Shuttle/RMS truth and its first mode (ω* = 0.5692 rad/s) are not public; the published ACOSS modes are used instead.\n",
         spec.caption,
         spec.reproduces,
         if truth.n_inputs() == 1 { "SISO" } else { "MIMO" },
@@ -608,12 +593,19 @@ fn run(ctx: &Ctx, id: &str) -> anyhow::Result<Product> {
         truth.n_outputs(),
         truth.n_inputs(),
         1.0 / setup.sample_time_s,
-        setup.discretization,
+        if setup.discretization == Discretization::SmallT { "small-T forms (4-5a,b)" } else { "exact zero-order hold" },
         setup.u0,
         setup.r0,
         setup.w0_truth,
         setup.w0_filter,
         if setup.w0_filter == 0.0 { " (no Kalman filter)" } else { "" },
+        omega.len(),
+        zeta.len(),
+        omega[0],
+        omega[omega.len() - 1],
+        if spec.log_omega { "log-spaced" } else { "linear" },
+        zeta[0],
+        zeta[zeta.len() - 1],
         dip_summary,
         best.map_or("none found on the grid".into(), |m| format!(
             "ω = {:.5} rad/s ({:+.4} %), ζ = {:.5} ({:+.3} %); predicted 1σ after T_ID = {} s: σ_ω = {:.2e} rad/s, σ_ζ = {:.2e}",

@@ -1,6 +1,7 @@
 //! The catalogue of named analyses: every figure and table acoss reproduces (or says why it
 //! cannot), with the source item it corresponds to and the function that computes it.
 
+pub mod control;
 pub mod ident;
 pub mod likelihood;
 pub mod sigma;
@@ -90,6 +91,8 @@ pub enum Product {
     Table(Table),
     /// A surface over a 2-D grid (3-D mesh, heat map, slices) and its JSON record.
     Surface(Box<acoss_viz::surface::SurfaceFigure>, Value),
+    /// Plane panels (pole–zero maps, Nyquist contours) and line panels, with its JSON record.
+    Plane(Box<acoss_viz::plane::PlaneFigure>, Value),
 }
 
 /// The function computing an item.
@@ -119,6 +122,7 @@ pub fn entries() -> Vec<Entry> {
     v.extend(table_3_2::entries());
     v.extend(ident::entries());
     v.extend(likelihood::entries());
+    v.extend(control::entries());
     v.extend(not_possible());
     v
 }
@@ -219,4 +223,20 @@ pub fn json_header(entry_id: &str, reproduces: &str, title: &str) -> serde_json:
         Value::from(format!("acoss {}", env!("CARGO_PKG_VERSION"))),
     );
     m
+}
+
+/// A "nice" axis step: 1, 2 or 5 times a power of ten, not below `x`.
+pub fn nice_step(x: f64) -> f64 {
+    let e = 10f64.powf(x.log10().floor());
+    let m = x / e;
+    let k = if m <= 1.0 {
+        1.0
+    } else if m <= 2.0 {
+        2.0
+    } else if m <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    k * e
 }

@@ -21,6 +21,7 @@ pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
     match product {
         Product::Figure(fig, json) => Ok(acoss_viz::figure_outputs(dir, fig, json)?),
         Product::Surface(sf, json) => Ok(acoss_viz::surface::surface_outputs(dir, sf, json)?),
+        Product::Plane(pf, json) => Ok(acoss_viz::plane::plane_outputs(dir, pf, json)?),
         Product::Table(t) => {
             let mut o = Outputs::new();
             o.add(dir.join(format!("{}.md", t.id)), t.markdown().into_bytes());

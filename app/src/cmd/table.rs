@@ -25,6 +25,8 @@ pub fn run(args: TableArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> 
             }
             Ok(())
         }
-        Product::Figure(..) | Product::Surface(..) => anyhow::bail!("`{}` produced a figure", e.id),
+        Product::Figure(..) | Product::Surface(..) | Product::Plane(..) => {
+            anyhow::bail!("`{}` produced a figure", e.id)
+        }
     }
 }
