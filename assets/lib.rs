@@ -30,6 +30,13 @@ pub const ACOSS2_BASELINE: Asset = Asset {
     text: include_str!("models/acoss2-baseline.toml"),
 };
 
+/// CASES boom stand-in, simulator, sensors and actuators (seed `002`).
+pub const CASES_BOOM: Asset = Asset {
+    id: "cases-boom",
+    path: "assets/cases/cases-boom.toml",
+    text: include_str!("cases/cases-boom.toml"),
+};
+
 /// Every embedded modal model.
 pub const MODELS: &[Asset] = &[ACOSS2_ADVANCED, ACOSS2_BASELINE];
 
@@ -73,6 +80,13 @@ pub const TABLES_6_5_6_7_PRINTED: Asset = Asset {
     id: "tables-6-5-6-7",
     path: "assets/printed/table-6-5-6-7.toml",
     text: include_str!("printed/table-6-5-6-7.toml"),
+};
+
+/// Printed results of the CASES paper (identification table, closed-loop and impulse claims).
+pub const CASES_PRINTED: Asset = Asset {
+    id: "cases-sid",
+    path: "assets/printed/cases-sid.toml",
+    text: include_str!("printed/cases-sid.toml"),
 };
 
 /// The printed identification-error tables (schema `acoss-printed-errors/1`).

@@ -9,11 +9,13 @@
 //! * [`section3`] — test-signal and noise arithmetic of ACOSS-16 Section 3, Table 3-2.
 //! * [`linalg`] — dense kernels (small SVD, …).
 //! * [`lti`] — state-space systems and the modal realisation (4-3).
+//! * [`cases`] — the CASES on-orbit workflow: boom model, simulator, ERA, LQG.
 //! * [`control`] — loop analysis and LQG design of ACOSS-16 Section 6, the certified
 //!   Nyquist test.
 //! * [`printed`] — printed values of the source documents and comparisons with them.
 #![forbid(unsafe_code)]
 
+pub mod cases;
 pub mod control;
 pub mod freq;
 pub mod ident;

@@ -1,6 +1,7 @@
 //! What an analysis run needs: options from the command line and the model to use.
 
 use crate::error::BadInput;
+use acoss_analyses::cases::shapes::StructureModes;
 use acoss_analyses::ident::NoiseSetup;
 use acoss_analyses::likelihood::{Discretization, KalmanSetup};
 use acoss_analyses::model::{ModalModel, ModelFormat, OutputKind};
@@ -93,6 +94,12 @@ pub struct AnalysisOptions {
     /// unstable on purpose; default 1).
     #[arg(long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
     pub gain_scale: Option<f64>,
+    /// CASES items: seed of the simulated sensor noise (default 1).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// cases-closed-loop: regulator weight scale ρ in Q = ρ·diag(1/ω², 0) (default 0.1).
+    #[arg(long = "lqr-weight", value_name = "RHO", allow_negative_numbers = true)]
+    pub lqr_weight: Option<f64>,
 }
 
 /// The baseline loop of `nyquist-baseline`.
@@ -161,6 +168,23 @@ pub fn load_file(path: &std::path::Path) -> anyhow::Result<LoadedModel> {
     Ok(LoadedModel { model, source: shown })
 }
 
+/// Loads a `--model` file as a structure with mode shapes if its schema says so.
+pub fn load_structure(path: &std::path::Path) -> anyhow::Result<Option<(StructureModes, String)>> {
+    let shown = path.display().to_string();
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    let is_structure = text.lines().any(|l| {
+        let l = l.trim();
+        l.starts_with("schema") && l.contains(acoss_analyses::cases::shapes::SCHEMA)
+    });
+    if !is_structure {
+        return Ok(None);
+    }
+    let s = StructureModes::from_toml(&text).map_err(|e| BadInput(format!("{shown}: {e}")))?;
+    Ok(Some((s, shown)))
+}
+
 /// Loads a model given as a file path or an embedded id.
 pub fn load_spec(spec: &str) -> anyhow::Result<LoadedModel> {
     if acoss_assets::model(spec).is_some() && !std::path::Path::new(spec).exists() {
@@ -177,6 +201,9 @@ pub struct Ctx {
     pub options: AnalysisOptions,
     /// The `--model` override, loaded and validated.
     pub model_override: Option<LoadedModel>,
+    /// A `--model` file with geometry and mode shapes (schema `acoss-structure-modes/1`)
+    /// and its path: only `cases-modes` uses it.
+    pub structure_override: Option<(StructureModes, String)>,
     /// Whether long analyses draw their own progress bar (off under `reproduce`, which
     /// has one for the whole run).
     pub show_progress: bool,
@@ -185,19 +212,30 @@ pub struct Ctx {
 impl Ctx {
     /// Builds the context, loading the `--model` file if given.
     pub fn new(options: AnalysisOptions) -> anyhow::Result<Self> {
-        let model_override = match &options.model {
-            Some(p) => Some(load_file(p)?),
-            None => None,
-        };
+        let mut model_override = None;
+        let mut structure_override = None;
+        if let Some(p) = &options.model {
+            match load_structure(p)? {
+                Some(s) => structure_override = Some(s),
+                None => model_override = Some(load_file(p)?),
+            }
+        }
         Ok(Ctx {
             options,
             model_override,
+            structure_override,
             show_progress: true,
         })
     }
 
     /// The model to use: the `--model` override or the embedded default.
     pub fn model_or(&self, default_id: &str) -> anyhow::Result<LoadedModel> {
+        if let Some((_, src)) = &self.structure_override {
+            return Err(BadInput(format!(
+                "{src}: a structure file (acoss-structure-modes/1) is only used by cases-modes; this item needs a modal model"
+            ))
+            .into());
+        }
         match &self.model_override {
             Some(m) => Ok(m.clone()),
             None => embedded(default_id),

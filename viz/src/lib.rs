@@ -14,7 +14,9 @@ pub mod plane;
 pub mod png;
 pub mod readback;
 pub mod rrd;
+pub mod structure;
 pub mod surface;
+pub mod timeline;
 
 use std::path::Path;
 

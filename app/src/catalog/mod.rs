@@ -1,6 +1,7 @@
 //! The catalogue of named analyses: every figure and table acoss reproduces (or says why it
 //! cannot), with the source item it corresponds to and the function that computes it.
 
+pub mod cases;
 pub mod control;
 pub mod ident;
 pub mod likelihood;
@@ -93,6 +94,10 @@ pub enum Product {
     Surface(Box<acoss_viz::surface::SurfaceFigure>, Value),
     /// Plane panels (pole–zero maps, Nyquist contours) and line panels, with its JSON record.
     Plane(Box<acoss_viz::plane::PlaneFigure>, Value),
+    /// Animated mode shapes (3-D) with 2-D projections for the PNG, and its JSON record.
+    Structure(Box<acoss_viz::structure::StructureFigure>, Value),
+    /// Time series on a `time` timeline, and its JSON record.
+    Timeline(Box<acoss_viz::timeline::TimelineFigure>, Value),
 }
 
 /// The function computing an item.
@@ -123,6 +128,7 @@ pub fn entries() -> Vec<Entry> {
     v.extend(ident::entries());
     v.extend(likelihood::entries());
     v.extend(control::entries());
+    v.extend(cases::entries());
     v.extend(not_possible());
     v
 }

@@ -22,6 +22,8 @@ pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
         Product::Figure(fig, json) => Ok(acoss_viz::figure_outputs(dir, fig, json)?),
         Product::Surface(sf, json) => Ok(acoss_viz::surface::surface_outputs(dir, sf, json)?),
         Product::Plane(pf, json) => Ok(acoss_viz::plane::plane_outputs(dir, pf, json)?),
+        Product::Structure(sf, json) => Ok(acoss_viz::structure::structure_outputs(dir, sf, json)?),
+        Product::Timeline(tf, json) => Ok(acoss_viz::timeline::timeline_outputs(dir, tf, json)?),
         Product::Table(t) => {
             let mut o = Outputs::new();
             o.add(dir.join(format!("{}.md", t.id)), t.markdown().into_bytes());

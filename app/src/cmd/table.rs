@@ -25,7 +25,11 @@ pub fn run(args: TableArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> 
             }
             Ok(())
         }
-        Product::Figure(..) | Product::Surface(..) | Product::Plane(..) => {
+        Product::Figure(..)
+        | Product::Surface(..)
+        | Product::Plane(..)
+        | Product::Structure(..)
+        | Product::Timeline(..) => {
             anyhow::bail!("`{}` produced a figure", e.id)
         }
     }
