@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
     let truth = CasesPlant::new(&model, &cfg).unwrap();
     let disc = truth.discrete().unwrap();
     let opts = SidOptions::default();
-    let pk = peaks(&truth, &disc, &plan(&truth, &opts));
+    let pk = peaks(&truth, &disc, &plan(&truth, &opts).unwrap());
     let kinds: Vec<SensorKind> = truth.sensors.iter().map(|s| s.kind).collect();
     let sm = SensorModel::from_peaks(&pk, &kinds, &cfg.noise);
     g.bench_function("identification_campaign_56_tests", |b| {

@@ -26,7 +26,7 @@ fn setup() -> &'static Setup {
         let model = solve(&cfg.boom, 20).unwrap();
         let truth = CasesPlant::new(&model, &cfg).unwrap();
         let disc = truth.discrete().unwrap();
-        let pk = peaks(&truth, &disc, &plan(&truth, &SidOptions::default()));
+        let pk = peaks(&truth, &disc, &plan(&truth, &SidOptions::default()).unwrap());
         let kinds: Vec<SensorKind> = truth.sensors.iter().map(|s| s.kind).collect();
         let sm = SensorModel::from_peaks(&pk, &kinds, &cfg.noise);
         Setup { truth, sm }
@@ -282,11 +282,13 @@ fn identification_accuracy_over_21_seeds() {
 
 /// Least-squares influence coefficients within 5 % of the truth for the well-excited
 /// pairs (forced response ≥ 4 quantisation steps at the mode's best sensor; issue
-/// acceptance); the envelope method within 10 % there (it uses one sensor and the end of
-/// the dwell only). Every mode has at least one well-excited actuator.
+/// acceptance), as residues c·b and as mass-normalised b; the envelope method within 10 %
+/// there (it uses one sensor and the end of the dwell only). Every mode has at least one
+/// well-excited actuator and is normalised through a collocated inertial sensor.
 #[test]
 fn influence_coefficients_for_well_excited_pairs() {
     let r = default_campaign();
+    assert!(r.modes.iter().all(|m| m.normalization.is_some()));
     for m in 0..8 {
         let well: Vec<_> = r
             .influence
@@ -297,6 +299,10 @@ fn influence_coefficients_for_well_excited_pairs() {
         for i in well {
             let e_ls = i.residue_ls / i.residue_true - 1.0;
             let e_env = i.residue_envelope / i.residue_true - 1.0;
+            // Mass-normalised through the collocated pairs, b itself compares with the FE's
+            // (the paper's BPER vs BID), to the same 5 %.
+            let e_b = i.b_ls / i.b_true - 1.0;
+            assert!(e_b.abs() < 0.05, "mode {} actuator {}: b {e_b:+.4}", m + 1, i.actuator);
             assert!(
                 e_ls.abs() < 0.05,
                 "mode {} actuator {}: LS {e_ls:+.4}",
@@ -322,7 +328,7 @@ fn closed_loop_damps_at_least_five_times_faster() {
     let r = default_campaign();
     let tip = s.truth.sensors.iter().position(|x| x.name == "T24 head y").unwrap();
     let st = LqgSettings {
-        rho: 0.1,
+        rho: 2e-4,
         process_noise: 1e-2,
         excite_actuator: 1,
         excite_freq_hz: r.modes[0].freq_hz,

@@ -198,12 +198,16 @@ fn dwell_era_and_impulse_records() {
     let dir = tempfile::tempdir().unwrap();
     let j = run_json("cases-sine-dwell-8", dir.path());
     assert_eq!(num(&j["comparison"]["paper_damping_pct"]), 0.540);
-    assert!(
-        j["comparison"]["quantisation_chart"]["quantisation_step_m"]
-            .as_f64()
-            .unwrap()
-            > 0.0
-    );
+    // The paper's 'EFFECTS OF QUANTIZATION' chart (mode 8, mid torque wheel, mid-boom
+    // target): about 4 mm peak-to-peak in about 0.2 mm steps. Not imposed anywhere: it
+    // follows from the paper's range rule (6 × the peak of the tests, whose largest optical
+    // response the deflection budget holds at 1/6 m) and 12-bit converters. Read off a
+    // chart, so a factor of 2 either way.
+    let q = &j["comparison"]["quantisation_chart"];
+    let step = num(&q["quantisation_step_m"]);
+    let pp = num(&q["peak_to_peak_m"]);
+    assert!((1e-4..4e-4).contains(&step), "{q}");
+    assert!((2e-3 / 2.0..8e-3).contains(&pp), "{q}");
     assert!(num(&j["headline"]["zeta_rel_err"]).abs() < 0.1);
     let e = run_json("cases-era", dir.path());
     let modes = e["headline"].as_array().unwrap();

@@ -9,7 +9,7 @@
 //! free decay with the loop open or closed, tip displacement compared.
 //!
 //! **Design** (discrete, at the simulator's 40 Hz): the identified modes in the modal
-//! coordinates of [`super::sid`] (shapes of unit weighted norm), exact ZOH; DLQR with
+//! coordinates of [`super::sid`] (mass-normalised by collocated pairs), exact ZOH; DLQR with
 //! $Q = \rho\,\mathrm{diag}(1/\omega_i^2, 0)$ per mode and $R = I$; DARE Kalman filter with
 //! process noise $W_d = w I$ through the actuators and $R_d = \mathrm{diag}(\sigma_s^2 +
 //! \text{lsb}_s^2/12)$. The loop uses the predicted estimate,

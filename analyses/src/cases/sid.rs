@@ -1,7 +1,7 @@
 //! # The sine-dwell identification campaign
 //!
 //! **Purpose.** The paper's system identification (seed `002`, "SYSTEM IDENTIFICATION
-//! APPROACH"): excite each predicted resonance with each actuator at its limit, let the
+//! APPROACH"): excite each predicted resonance with each actuator (at its limit, within a deflection budget), let the
 //! structure decay freely, identify frequency, damping and mode shape by ERA on the free
 //! decays of all actuators for that mode, then the actuator influence coefficients from
 //! the forced part — by least squares and by the b-coefficient envelope
@@ -11,7 +11,8 @@
 //! with the sign from the phase (output lags the input by 90° → positive) — and assemble
 //! the identified model.
 //!
-//! **Method.** (1) Plan: dwell at the FE prediction $f_j$ for
+//! **Method.** (1) Plan: dwell at the FE prediction $f_j$, at the actuator limit or at the
+//! amplitude that keeps the predicted optical response within the deflection budget, for
 //! $\min(\max(N_d/f_j, T_{d,\min}), T_{d,\max})$, decay for
 //! $\min(\max(N_f/f_j, 1/(\zeta\omega_j)), T_{f,\max})$. (2) Ranges: every test is simulated
 //! noise free and each sensor's range is `range_factor` × its peak over all tests (the
@@ -23,6 +24,9 @@
 //! 2 (accelerometer). (6) Least squares: $y_s(t) \approx c_s\,b\,\xi_s(t)$ with $\xi$ the
 //! response of the identified mode (unit $b$) to the applied input, weights
 //! $1/(\sigma_s^2 + \text{lsb}_s^2/12)$ over all sensors.
+//! (7) Scale: each identified mode is mass-normalised through its best collocated
+//! actuator–sensor pair (driving-point residue $c_s b_a = \phi^2 > 0$), so that the
+//! identified $b$ compare directly with the FE's (the paper's BPER vs BID).
 
 use super::CasesError;
 use super::era::{EraOptions, EraResult, block_average, era, mac, realify, refine};
@@ -59,6 +63,10 @@ pub struct SidOptions {
     pub max_stab_order: usize,
     /// Relative band around the prediction where the identified mode is searched.
     pub search_band: f64,
+    /// Deflection budget of the tests (m): largest predicted optical response allowed.
+    /// Default 1/6 m: the paper's largest optical range (1 m, "OPTICAL - .04 TO 1 M") over
+    /// its range factor 6.
+    pub max_optical_response_m: f64,
     /// Refine the ERA pole and shape by nonlinear least squares ([`refine`]).
     pub refine: bool,
     /// Other ERA modes kept in the refinement.
@@ -81,6 +89,7 @@ impl Default for SidOptions {
             order: 20,
             max_stab_order: 40,
             search_band: 0.05,
+            max_optical_response_m: 1.0 / 6.0,
             refine: true,
             refine_other_modes: 12,
         }
@@ -100,10 +109,16 @@ pub struct DwellTest {
     pub n_dwell: usize,
     /// Total samples (dwell + decay).
     pub n_total: usize,
+    /// Sine amplitude (N or N·m): the actuator limit, or less where the predicted optical
+    /// response would exceed [`SidOptions::max_optical_response_m`].
+    pub amplitude: f64,
 }
 
-/// Plans the tests: every flexible mode × every actuator.
-pub fn plan(plant: &CasesPlant, opts: &SidOptions) -> Vec<DwellTest> {
+/// Plans the tests: every flexible mode × every actuator, at the actuator limit unless the
+/// simulated dwell (all modes) would move an optical channel more than the deflection
+/// budget; then the amplitude is scaled down to it.
+pub fn plan(plant: &CasesPlant, opts: &SidOptions) -> Result<Vec<DwellTest>, CasesError> {
+    let disc = plant.discrete()?;
     let mut tests = Vec::new();
     let fs = 1.0 / plant.dt_s;
     for j in 0..plant.n_modes() - plant.n_rigid {
@@ -123,18 +138,41 @@ pub fn plan(plant: &CasesPlant, opts: &SidOptions) -> Vec<DwellTest> {
                 freq_hz: f,
                 n_dwell,
                 n_total,
+                amplitude: plant.actuators[a].limit,
             });
         }
     }
-    tests
+    // Deflection budget: the response is linear in the amplitude, so one simulation of the
+    // dwell at the limit (every mode, off-resonance ones included) gives the scale.
+    let optical: Vec<usize> = (0..plant.sensors.len())
+        .filter(|&s| plant.sensors[s].kind == SensorKind::Optical)
+        .collect();
+    let p = plant.sensors.len();
+    let limits: Vec<f64> = plant.actuators.iter().map(|a| a.limit).collect();
+    tests.par_iter_mut().for_each(|t| {
+        let short = DwellTest {
+            n_total: t.n_dwell,
+            ..*t
+        };
+        let x0 = vec![0.0; disc.n_states()];
+        let (y, _, _) = disc.simulate(&x0, short.n_total, &limits, |k| test_input(plant, &short, k));
+        let peak = y
+            .chunks(p)
+            .flat_map(|row| optical.iter().map(move |&s| row[s].abs()))
+            .fold(0.0, f64::max);
+        if peak > opts.max_optical_response_m {
+            t.amplitude *= opts.max_optical_response_m / peak;
+        }
+    });
+    Ok(tests)
 }
 
-/// The input of a test at sample `k` (actuator at its limit, sine at the test frequency).
+/// The input of a test at sample `k` (sine of the test's amplitude at the test frequency).
 pub fn test_input(plant: &CasesPlant, t: &DwellTest, k: usize) -> Vec<f64> {
     let mut u = vec![0.0; plant.actuators.len()];
     if k < t.n_dwell {
         let time = k as f64 * plant.dt_s;
-        u[t.actuator] = plant.actuators[t.actuator].limit * (2.0 * std::f64::consts::PI * t.freq_hz * time).sin();
+        u[t.actuator] = t.amplitude * (2.0 * std::f64::consts::PI * t.freq_hz * time).sin();
     }
     u
 }
@@ -181,8 +219,11 @@ pub struct ModeId {
     pub freq_hz: f64,
     /// Identified damping ratio.
     pub zeta: f64,
-    /// Identified displacement-level shape over all sensors (unit weighted norm).
+    /// Identified displacement-level shape over all sensors: mass-normalised through the
+    /// collocated pair in `normalization`, else of unit weighted norm.
     pub shape: Vec<f64>,
+    /// The collocated (actuator, sensor) pair whose driving-point residue fixed the scale.
+    pub normalization: Option<(usize, usize)>,
     /// MAC of the identified shape against the truth (weighted by 1/range).
     pub mac_truth: f64,
     /// MAC against every truth flexible mode (row of the MAC matrix).
@@ -210,7 +251,10 @@ pub struct Influence {
     pub mode: usize,
     /// Actuator index.
     pub actuator: usize,
-    /// Least-squares $b$ (in the identified shape's scaling).
+    /// Truth $b$ (mass-normalised FE shape at the actuator).
+    pub b_true: f64,
+    /// Least-squares $b$ (in the identified shape's scaling: mass-normalised when a
+    /// collocated pair fixed it).
     pub b_ls: f64,
     /// Envelope-method $b$.
     pub b_envelope: f64,
@@ -300,7 +344,7 @@ type ModeOutcome = (ModeId, Vec<Influence>, Trace);
 /// Runs the whole campaign on `truth` with the sensor model `sm`.
 pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Result<SidResult, CasesError> {
     let disc = truth.discrete()?;
-    let tests = plan(truth, opts);
+    let tests = plan(truth, opts)?;
     let p = truth.sensors.len();
     let m = truth.actuators.len();
     let nf = truth.n_modes() - truth.n_rigid;
@@ -348,11 +392,22 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
                     max_stab_order: opts.max_stab_order,
                 },
             )?;
-            let best = er
+            // The significant modes in the band (modal singular value at least 5 % of the
+            // largest there); of those, the one nearest the prediction (a near-resonant
+            // neighbour, e.g. mode 2 in the mode-1 tests, can carry more energy).
+            let msv_max = er
                 .modes
                 .iter()
                 .filter(|md| md.freq_hz > 0.0 && (md.freq_hz / f_pred - 1.0).abs() < opts.search_band)
-                .max_by(|a, b| a.msv.total_cmp(&b.msv))
+                .map(|md| md.msv)
+                .fold(0.0, f64::max);
+            let best = er
+                .modes
+                .iter()
+                .filter(|md| {
+                    md.freq_hz > 0.0 && (md.freq_hz / f_pred - 1.0).abs() < opts.search_band && md.msv >= 0.05 * msv_max
+                })
+                .min_by(|a, b| (a.freq_hz - f_pred).abs().total_cmp(&(b.freq_hz - f_pred).abs()))
                 .ok_or_else(|| {
                     CasesError::Numerical(format!(
                         "ERA found no mode within {:.0} % of the predicted {:.4} Hz (flexible mode {})",
@@ -421,6 +476,7 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
                 msv: best.msv,
                 shape,
                 decimation: d,
+                normalization: None,
                 era_estimate,
                 refined_cost,
                 era: er,
@@ -479,7 +535,7 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
                 let tdw = (t.n_dwell as f64 - 0.5 * nfit as f64) * truth.dt_s;
                 let gain =
                     w_id.powi(k_ord as i32) * (1.0 - (-mode.zeta * w_id * tdw).exp()) / (w_id * 2.0 * mode.zeta * w_id);
-                let limit = truth.actuators[a].limit;
+                let limit = t.amplitude;
                 let mag = if gain > 0.0 && mode.shape[sbest] != 0.0 {
                     amp / (gain * limit * mode.shape[sbest].abs())
                 } else {
@@ -489,16 +545,9 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
                 let c_true = truth.c[(sbest, i_true)];
                 let b_true = truth.b[(i_true, a)];
                 // Noise-free forced amplitude at the end of the dwell, in lsb.
-                let amp_true = {
-                    let (mut ys, mut yc) = (0.0, 0.0);
-                    for step in t.n_dwell - nfit..t.n_dwell {
-                        let ph = 2.0 * std::f64::consts::PI * t.freq_hz * step as f64 * truth.dt_s;
-                        let (sn, cs) = ph.sin_cos();
-                        ys += clean[k][step * p + sbest] * sn;
-                        yc += clean[k][step * p + sbest] * cs;
-                    }
-                    2.0 * (ys * ys + yc * yc).sqrt() / nfit as f64
-                };
+                // Target-mode forced amplitude at the sensor (the paper's envelope on the truth).
+                let amp_true = dwell_amplitude(truth, j, a, sbest, t.n_dwell as f64 * truth.dt_s) * t.amplitude
+                    / truth.actuators[a].limit;
                 if amp_true > best_amp {
                     best_amp = amp_true;
                     best_test = k;
@@ -506,6 +555,7 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
                 infl.push(Influence {
                     mode: j,
                     actuator: a,
+                    b_true,
                     b_ls,
                     b_envelope: b_env,
                     sensor: sbest,
@@ -514,6 +564,37 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
                     residue_envelope: mode.shape[sbest] * b_env,
                     response_lsb: amp_true / sm.lsb[sbest],
                 });
+            }
+            // Mass normalisation from the best collocated pair (driving-point residue
+            // r = c_s b_a = φ² > 0): scale the shape so that c_s = b_a = √r.
+            let mut mode = mode;
+            let colloc = truth
+                .collocated_pairs()
+                .into_iter()
+                .filter_map(|(a, s)| {
+                    let r = mode.shape[s] * infl[a].b_ls;
+                    let lsb = dwell_amplitude(truth, j, a, s, mt[a].n_dwell as f64 * truth.dt_s) * mt[a].amplitude
+                        / truth.actuators[a].limit
+                        / sm.lsb[s];
+                    (r > 0.0 && mode.shape[s] != 0.0).then_some((a, s, r, lsb))
+                })
+                .max_by(|x, y| x.3.total_cmp(&y.3));
+            if let Some((a, s, r, _)) = colloc {
+                let alpha = r.sqrt() / mode.shape[s];
+                for v in mode.shape.iter_mut() {
+                    *v *= alpha;
+                }
+                for i in infl.iter_mut() {
+                    i.b_ls /= alpha;
+                    i.b_envelope /= alpha;
+                }
+                mode.normalization = Some((a, s));
+            }
+            // The truth's shape sign is arbitrary: align it with the identified one at the
+            // best sensor so b can be compared directly.
+            let sgn = (truth.c[(sbest, i_true)] * mode.shape[sbest]).signum();
+            for i in infl.iter_mut() {
+                i.b_true *= sgn;
             }
             let t = mt[best_test];
             let step = (t.n_total / 4000).max(1);
@@ -561,6 +642,7 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
         c,
         sensors: truth.sensors.clone(),
         actuators: truth.actuators.clone(),
+        actuator_dofs: truth.actuator_dofs.clone(),
         dt_s: truth.dt_s,
     };
     Ok(SidResult {
@@ -570,4 +652,18 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
         tests,
         traces,
     })
+}
+
+/// The paper's envelope (b-coefficient method) evaluated on a plant: amplitude at sensor
+/// `s` after a dwell of `t_s` seconds at flexible mode `j`'s resonance with actuator `a` at
+/// its limit, $|c_s b_a|\,u_{\max}[1 - e^{-\zeta\omega t}]/(\omega\cdot 2\zeta\omega)$ times
+/// $\omega^k$ for rate ($k = 1$) and acceleration ($k = 2$) sensors (single mode, small
+/// damping, zero initial conditions).
+pub fn dwell_amplitude(truth: &CasesPlant, j: usize, a: usize, s: usize, t_s: f64) -> f64 {
+    let i = truth.n_rigid + j;
+    let (w, z) = (truth.omega_rad_per_s[i], truth.zeta[i]);
+    let k = output_order(truth.sensors[s].kind);
+    (truth.c[(s, i)] * truth.b[(i, a)]).abs() * truth.actuators[a].limit * (1.0 - (-z * w * t_s).exp())
+        / (w * 2.0 * z * w)
+        * w.powi(k)
 }

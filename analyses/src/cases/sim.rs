@@ -268,6 +268,9 @@ pub struct SensorChannel {
     pub name: String,
     /// Kind.
     pub kind: SensorKind,
+    /// Beam DOF measured (its displacement, rate or acceleration; optical channels measure
+    /// it relative to the base).
+    pub dof: usize,
 }
 
 /// The continuous modal plant (rigid + flexible modes) with its sensors and actuators.
@@ -290,11 +293,31 @@ pub struct CasesPlant {
     pub sensors: Vec<SensorChannel>,
     /// Actuators.
     pub actuators: Vec<ActuatorSpec>,
+    /// Beam DOF each actuator drives.
+    pub actuator_dofs: Vec<usize>,
     /// Sample time (s).
     pub dt_s: f64,
 }
 
 impl CasesPlant {
+    /// Collocated (actuator, sensor) pairs: an inertial sensor measuring the DOF the
+    /// actuator drives (a thruster and the accelerometer at its node and axis, a torque
+    /// wheel and the gyro at its node and axis). For mass-normalised shapes their residue is
+    /// $\phi^2 > 0$, which fixes the scale of an identified mode. Optical channels are not
+    /// collocated: they measure relative to the base, whose rotation under the boom's
+    /// reaction is not negligible (about 10 % of the tip motion in the first bending mode).
+    pub fn collocated_pairs(&self) -> Vec<(usize, usize)> {
+        let mut v = Vec::new();
+        for (a, &da) in self.actuator_dofs.iter().enumerate() {
+            for (s, ch) in self.sensors.iter().enumerate() {
+                if ch.dof == da && ch.kind != SensorKind::Optical {
+                    v.push((a, s));
+                }
+            }
+        }
+        v
+    }
+
     /// Builds the plant from a solved beam model and the configuration.
     pub fn new(model: &BeamModel, cfg: &CasesConfig) -> Result<Self, CasesError> {
         let n_modes = 6 + cfg.n_flexible;
@@ -318,11 +341,15 @@ impl CasesPlant {
             });
             labels.push(m.description());
         }
-        let b = Mat::from_fn(n_modes, cfg.actuators.len(), |i, a| {
-            let s = &cfg.actuators[a];
-            let off = if s.kind == ActuatorKind::Thruster { 0 } else { 3 };
-            modes[i].shape[6 * cfg.station_node(s.station) + off + s.axis.index()]
-        });
+        let actuator_dofs: Vec<usize> = cfg
+            .actuators
+            .iter()
+            .map(|s| {
+                let off = if s.kind == ActuatorKind::Thruster { 0 } else { 3 };
+                6 * cfg.station_node(s.station) + off + s.axis.index()
+            })
+            .collect();
+        let b = Mat::from_fn(n_modes, cfg.actuators.len(), |i, a| modes[i].shape[actuator_dofs[a]]);
         let mut sensors = Vec::new();
         let mut rows: Vec<Vec<f64>> = Vec::new();
         for g in &cfg.rate_gyros {
@@ -330,6 +357,7 @@ impl CasesPlant {
             sensors.push(SensorChannel {
                 name: g.name.clone(),
                 kind: SensorKind::RateGyro,
+                dof: d,
             });
             rows.push(modes.iter().map(|m| m.shape[d]).collect());
         }
@@ -338,6 +366,7 @@ impl CasesPlant {
             sensors.push(SensorChannel {
                 name: g.name.clone(),
                 kind: SensorKind::Accelerometer,
+                dof: d,
             });
             rows.push(modes.iter().map(|m| m.shape[d]).collect());
         }
@@ -348,6 +377,7 @@ impl CasesPlant {
                 sensors.push(SensorChannel {
                     name: format!("T{} head {head}", k + 1),
                     kind: SensorKind::Optical,
+                    dof: 6 * n + axis,
                 });
                 rows.push(
                     modes
@@ -374,6 +404,7 @@ impl CasesPlant {
             c,
             sensors,
             actuators: cfg.actuators.clone(),
+            actuator_dofs,
             dt_s: 1.0 / cfg.sample_rate_hz,
         })
     }

@@ -8,7 +8,7 @@ use crate::error::BadInput;
 use acoss_analyses::cases::beam::{self, BeamModel, ModeKind, PAPER_FREQUENCIES};
 use acoss_analyses::cases::control::{DampTest, LqgCompensator, LqgSettings, design, time_to_damp};
 use acoss_analyses::cases::shapes::{StationPoint, StructureModes, from_beam};
-use acoss_analyses::cases::sid::{SidOptions, SidResult, identify, peaks, plan};
+use acoss_analyses::cases::sid::{SidOptions, SidResult, dwell_amplitude, identify, peaks, plan};
 use acoss_analyses::cases::sim::{CasesConfig, CasesPlant, SensorKind, SensorModel, impulse_response, last_time_above};
 use acoss_analyses::cases::{CasesError, CasesPrinted};
 use acoss_viz::figure::{Axis, Dash, Figure, Marker, Panel, Series, Style, palette};
@@ -23,8 +23,9 @@ const FE_NOTE: &str = "the CASES FE model (663 grid points, 2050 beam elements) 
 const DIFF: &str = "**What differs from the paper.** The CASES finite-element model (663 grid points, \
 2050 beam elements) is not public; acoss uses a 48-element 3-D Euler–Bernoulli frame stand-in on a free \
 rigid orbiter (`assets/cases/cases-boom.toml`), tuned so its first eight flexible modes match the paper's \
-frequency table (largest mismatch 3.7 %, 2nd bending X). Sensor and actuator stations, the quantisation \
-bits and the sine-dwell durations are stated assumptions (the paper gives ranges, noise levels and limits).";
+frequency table (largest mismatch 3.7 %, 2nd bending X). Sensor and actuator stations, the 12-bit \
+converters, the sine-dwell durations and the deflection budget of the tests (1/6 m, so that the largest optical \
+range is the paper's 1 m) are stated assumptions; the paper gives the range rule, noise levels and limits.";
 
 /// Product of the cached simulator build.
 struct Base {
@@ -58,7 +59,7 @@ fn base() -> anyhow::Result<Arc<Base>> {
     let model = beam::solve(&cfg.boom, 6 + cfg.n_flexible + 8).map_err(cases_err)?;
     let truth = CasesPlant::new(&model, &cfg).map_err(cases_err)?;
     let disc = truth.discrete().map_err(cases_err)?;
-    let tests = plan(&truth, &SidOptions::default());
+    let tests = plan(&truth, &SidOptions::default()).map_err(cases_err)?;
     let pk = peaks(&truth, &disc, &tests);
     let kinds: Vec<SensorKind> = truth.sensors.iter().map(|s| s.kind).collect();
     let sm = SensorModel::from_peaks(&pk, &kinds, &cfg.noise);
@@ -188,7 +189,7 @@ pub fn entries() -> Vec<Entry> {
             reproduces: "CASES 'ACTUATOR INFLUENCE COEFFICIENTS' (BPER vs BID)",
             kind: Kind::Table,
             status: Status::Approximated,
-            note: "least squares and b-coefficient envelope for all 56 mode-actuator pairs, compared as residues c·b with the truth (the paper's BPER/BID scaling is not reproducible without its FE model)",
+            note: "least squares and b-coefficient envelope for all 56 mode-actuator pairs, mass-normalised through collocated gyros/accelerometers and compared with the stand-in's FE b (the paper's BPER/BID numbers belong to its unpublished FE model)",
             run: Some(influence_table),
         },
         Entry {
@@ -545,12 +546,12 @@ fn impulse(_ctx: &Ctx) -> anyhow::Result<Product> {
     let n = (duration / truth.dt_s).round() as usize;
     let y = impulse_response(truth, &disc, a, pr.impulse.impulse_n_s, n);
     let tip_y: Vec<f64> = (0..n).map(|k| y[k * p + tip]).collect();
-    // Detectability: 3σ optical noise for the paper's tip range (1 m, "OPTICAL - .04 TO 1 M,
-    // DEPENDS ON TARGET LOCATION"; 3σ = 0.15 % of range). The stand-in's own tip range is
-    // larger (its sine dwells at the actuator limits move the tip metres), see the JSON.
+    // Detectability: the simulator's 3σ optical noise at the tip (0.15 % of its range, 6 ×
+    // the peak of the identification tests); the paper's tip range is 1 m ("OPTICAL - .04
+    // TO 1 M, DEPENDS ON TARGET LOCATION"), i.e. 1.5 mm.
     let paper_tip_range_m = 1.0;
-    let noise3 = b.cfg.noise.optical_3sigma_pct / 100.0 * paper_tip_range_m;
-    let own_noise3 = 3.0 * b.sm.sigma[tip];
+    let noise3 = 3.0 * b.sm.sigma[tip];
+    let paper_noise3 = b.cfg.noise.optical_3sigma_pct / 100.0 * paper_tip_range_m;
     let t_1cm = last_time_above(&tip_y, truth.dt_s, 0.01);
     let t_noise = last_time_above(&tip_y, truth.dt_s, noise3);
     let step = 10;
@@ -571,7 +572,7 @@ fn impulse(_ctx: &Ctx) -> anyhow::Result<Product> {
          the 6 rigid + 8 flexible modes, noise-free tip displacement seen by the optical head y (target T24, \
          relative to the base).\n\n| quantity | acoss | paper |\n|---|---|---|\n| peak tip displacement | {:.2} cm | — |\n\
          | last time above 1 cm | {} | \"does not fall below 1 cm for over {} s\" |\n\
-         | last time above the optical 3σ noise ({:.2} mm for the paper's 1 m tip range) | {} | \"does not damp to an undetectable motion for {} s\" |\n\n{DIFF}",
+         | last time above the optical 3σ noise ({:.2} mm; paper's 1 m tip range: 1.5 mm) | {} | \"does not damp to an undetectable motion for {} s\" |\n\n{DIFF}",
         pr.impulse.impulse_n_s,
         100.0 * peak,
         t_1cm.map(|t| format!("{t:.0} s")).unwrap_or("never".into()),
@@ -630,7 +631,7 @@ fn impulse(_ctx: &Ctx) -> anyhow::Result<Product> {
     let mut j = json_header(id, "CASES 'OPEN-LOOP RESPONSE TO AN IMPULSE 1 N-SEC'", title);
     j.insert("inputs".into(), json!({"impulse_n_s": pr.impulse.impulse_n_s, "actuator": "BLT tip y", "sensor": "T24 head y", "duration_s": duration, "sample_rate_hz": b.cfg.sample_rate_hz}));
     j.insert("headline".into(), json!({"peak_tip_m": peak, "last_above_1cm_s": t_1cm, "last_above_optical_3sigma_s": t_noise, "optical_3sigma_m": noise3,
-        "paper_tip_range_m": paper_tip_range_m, "simulator_tip_range_m": b.sm.range[tip], "simulator_tip_3sigma_m": own_noise3}));
+        "paper_tip_range_m": paper_tip_range_m, "paper_tip_3sigma_m": paper_noise3, "simulator_tip_range_m": b.sm.range[tip]}));
     j.insert(
         "comparison".into(),
         json!({"printed_below_1cm_after_s": pr.impulse.below_1cm_after_s, "printed_undetectable_after_s": pr.impulse.undetectable_after_s,
@@ -776,14 +777,29 @@ fn sine_dwell(ctx: &Ctx, k: usize) -> anyhow::Result<Product> {
         inf.map(|i| i.residue_envelope).unwrap_or(f64::NAN),
         inf.map(|i| i.response_lsb).unwrap_or(f64::NAN),
     );
-    // The paper's quantisation chart: mode 8, mid torque wheel, mid-boom optical target.
+    // The paper's quantisation chart: mode 8 (4th bending Y) excited by the mid-boom
+    // torque wheel about x, mid-boom optical target seen by head y.
     let chart = if k == 7 {
         let mid_t = c.base.cfg.boom.mid_node() / (c.base.cfg.boom.n_elements / c.base.cfg.n_targets);
-        let name = format!("T{mid_t} head x");
+        let name = format!("T{mid_t} head y");
         let s = sensor_index(truth, &name)?;
+        let a = truth
+            .actuators
+            .iter()
+            .position(|x| x.name == "AMED mid x")
+            .ok_or_else(|| anyhow::anyhow!("no actuator `AMED mid x`"))?;
+        let scale = c
+            .sid
+            .tests
+            .iter()
+            .find(|t| t.mode == k && t.actuator == a)
+            .map(|t| t.amplitude / truth.actuators[a].limit)
+            .unwrap_or(1.0);
+        let amp = scale * dwell_amplitude(truth, k, a, s, t_dwell);
         Some(
-            json!({"sensor": name, "quantisation_step_m": c.base.sm.lsb[s], "range_m": c.base.sm.range[s],
-                    "printed": "about 4 mm peak-to-peak in about 0.2 mm steps (mode 8, mid torque wheel)"}),
+            json!({"sensor": name, "actuator": "AMED mid x", "peak_to_peak_m": 2.0 * amp, "quantisation_step_m": c.base.sm.lsb[s],
+                    "range_m": c.base.sm.range[s], "steps_per_peak_to_peak": 2.0 * amp / c.base.sm.lsb[s],
+                    "printed": "about 4 mm peak-to-peak in about 0.2 mm steps (20 steps; mode 8, mid torque wheel)"}),
         )
     } else {
         None
@@ -1115,6 +1131,9 @@ fn influence_table(ctx: &Ctx) -> anyhow::Result<Product> {
     let header = [
         "mode",
         "actuator",
+        "b_true",
+        "b_ls",
+        "b_envelope",
         "sensor",
         "residue_true",
         "residue_ls",
@@ -1139,6 +1158,9 @@ fn influence_table(ctx: &Ctx) -> anyhow::Result<Product> {
             vec![
                 (i.mode + 1).to_string(),
                 truth.actuators[i.actuator].name.clone(),
+                format!("{:+.4e}", i.b_true),
+                format!("{:+.4e}", i.b_ls),
+                format!("{:+.4e}", i.b_envelope),
                 truth.sensors[i.sensor].name.clone(),
                 format!("{:+.4e}", i.residue_true),
                 format!("{:+.4e}", i.residue_ls),
@@ -1164,12 +1186,29 @@ fn influence_table(ctx: &Ctx) -> anyhow::Result<Product> {
         .iter()
         .map(|i| (i.residue_envelope / i.residue_true - 1.0).abs())
         .fold(0.0, f64::max);
+    let norm: Vec<String> = c
+        .sid
+        .modes
+        .iter()
+        .map(|m| match m.normalization {
+            Some((a, s)) => format!(
+                "{}: {} ↔ {}",
+                m.mode + 1,
+                truth.actuators[a].name,
+                truth.sensors[s].name
+            ),
+            None => format!("{}: none (unit weighted norm)", m.mode + 1),
+        })
+        .collect();
     let notes = format!(
-        "Residue = c_s·b at the mode's best sensor s (identified shape × identified b; the split between c and b \
-         is a normalisation, the residue is not). Well excited: forced response ≥ {WELL_EXCITED_LSB} quantisation steps \
+        "b: the modal influence coefficient of each actuator, mass-normalised like the FE shapes (the paper's BPER \
+         vs BID): each identified mode is scaled by its best collocated pair, whose driving-point residue is φ² \
+         ({}); the truth's sign is aligned with the identified shape. \
+         Residue = c_s·b at the mode's best sensor s (independent of any normalisation). Well excited: forced response ≥ {WELL_EXCITED_LSB} quantisation steps \
          ({} of {} pairs); worst relative error there: least squares {:.2} %, envelope {:.2} %. The envelope method \
          uses y(t) = b[1 − e^(−ζωt)]/(ω·2ζω) at the end of the dwell with ERA's ω, ζ and the sign from the phase. \
          Seed {}.\n",
+        norm.join("; "),
         well.len(),
         c.sid.influence.len(),
         100.0 * worst_ls,
@@ -1189,7 +1228,7 @@ fn influence_table(ctx: &Ctx) -> anyhow::Result<Product> {
         "headline".into(),
         json!({"well_excited_pairs": well.len(), "worst_ls_rel_err": worst_ls, "worst_envelope_rel_err": worst_env}),
     );
-    j.insert("comparison".into(), json!("the paper's BPER/BID tables use its FE model's normalisation and actuator order; acoss compares residues with its own truth"));
+    j.insert("comparison".into(), json!("the paper's BPER/BID tables belong to its unpublished FE model and actuator order; acoss compares the mass-normalised identified b with its own FE b, as the paper compares BID with BPER"));
     Ok(Product::Table(Table {
         id: "cases-influence".into(),
         title: "CASES actuator influence coefficients (residues c·b)".into(),
@@ -1204,7 +1243,7 @@ fn influence_table(ctx: &Ctx) -> anyhow::Result<Product> {
 // Closed loop.
 
 /// The default regulator weight scale ρ (see [`LqgSettings::rho`]).
-pub const DEFAULT_LQR_WEIGHT: f64 = 0.1;
+pub const DEFAULT_LQR_WEIGHT: f64 = 2e-4;
 
 /// The closed-loop test for a campaign.
 fn closed_loop_test(ctx: &Ctx) -> anyhow::Result<(Arc<Campaign>, LqgSettings, LqgCompensator, DampTest)> {
