@@ -209,8 +209,9 @@ fn era_is_exact_on_exact_data() {
     }
     assert!((mac(&r.modes[0].shape, &shapes[0]) - 1.0).abs() < 1e-9);
     assert!((mac(&r.modes[1].shape, &shapes[1]) - 1.0).abs() < 1e-9);
-    // Rank 4 exactly: the fifth singular value is rounding.
+    // Rank 4 exactly: the fifth singular value is rounding, and the gap says so.
     assert!(r.singular_values[4] < 1e-10 * r.singular_values[0]);
+    assert_eq!(r.gap_order, 4);
     // The stabilisation diagram marks both modes stable from order 6 on.
     assert!(r.stabilization.iter().filter(|s| s.order >= 6).all(|s| s.stable));
     let c = mac(&[c64::new(1.0, 0.0), c64::new(0.0, 0.0)], &[0.0, 1.0]);

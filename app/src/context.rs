@@ -97,6 +97,9 @@ pub struct AnalysisOptions {
     /// CASES items: seed of the simulated sensor noise (default 1).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// CASES items: ERA realisation order per mode's tests (default 20; even, 2..=40).
+    #[arg(long = "era-order", value_name = "N")]
+    pub era_order: Option<usize>,
     /// cases-closed-loop: regulator weight scale ρ in Q = ρ·diag(1/ω², 0) on the mass-normalised
     /// identified modes (default 2e-4, about the paper's 5 % closed-loop damping).
     #[arg(long = "lqr-weight", value_name = "RHO", allow_negative_numbers = true)]

@@ -163,6 +163,10 @@ shape = [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 0.0, 0.6]]
     ]);
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("--lqr-weight"), "{}", r.stderr);
+    // An odd ERA order.
+    let r = acoss(&["table", "cases-id", "--era-order", "3"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--era-order = 3"), "{}", r.stderr);
 }
 
 /// `cases-closed-loop`: time series on a `time` timeline, the time-to-damp record at least

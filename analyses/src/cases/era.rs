@@ -92,6 +92,9 @@ pub struct EraResult {
     pub modes: Vec<EraMode>,
     /// Stabilisation diagram.
     pub stabilization: Vec<StabPoint>,
+    /// Order suggested by the largest gap $\sigma_n/\sigma_{n+1}$ among the first
+    /// `max(order, max_stab_order)` singular values (the exact rank for exact data).
+    pub gap_order: usize,
     /// Sample time of the data (s).
     pub dt_s: f64,
 }
@@ -325,7 +328,14 @@ pub fn era(
         });
     }
     modes.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    // Singular values below 1e-13 σ₁ are rounding: the first one ends the numerical rank.
+    let top = nmax.min(sv.len() - 1);
+    let gap_order = (1..=top)
+        .find(|&a| sv[a] <= 1e-13 * sv[0])
+        .or_else(|| (1..=top).max_by(|&a, &b| (sv[a - 1] / sv[a]).total_cmp(&(sv[b - 1] / sv[b]))))
+        .unwrap_or(n);
     Ok(EraResult {
+        gap_order,
         singular_values: sv,
         modes,
         stabilization,

@@ -77,14 +77,26 @@ fn seed(ctx: &Ctx) -> u64 {
     ctx.options.seed.unwrap_or(1)
 }
 
+/// Campaigns by (seed, ERA order).
+type CampaignCache = HashMap<(u64, usize), Arc<Campaign>>;
+
+fn era_order(ctx: &Ctx) -> anyhow::Result<usize> {
+    let n = ctx.options.era_order.unwrap_or(SidOptions::default().order);
+    if !(2..=40).contains(&n) || !n.is_multiple_of(2) {
+        return Err(BadInput(format!("option --era-order = {n}: must be even and in 2..=40")).into());
+    }
+    Ok(n)
+}
+
 fn campaign(ctx: &Ctx) -> anyhow::Result<Arc<Campaign>> {
-    static CACHE: OnceLock<Mutex<HashMap<u64, Arc<Campaign>>>> = OnceLock::new();
+    static CACHE: OnceLock<Mutex<CampaignCache>> = OnceLock::new();
     let s = seed(ctx);
+    let order = era_order(ctx)?;
     let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
     if let Some(c) = cache
         .lock()
         .map_err(|_| anyhow::anyhow!("campaign cache poisoned"))?
-        .get(&s)
+        .get(&(s, order))
     {
         return Ok(c.clone());
     }
@@ -102,6 +114,7 @@ fn campaign(ctx: &Ctx) -> anyhow::Result<Arc<Campaign>> {
     };
     let opts = SidOptions {
         seed: s,
+        order,
         ..SidOptions::default()
     };
     let sid = identify(&b.truth, &b.sm, &opts).map_err(cases_err)?;
@@ -112,7 +125,7 @@ fn campaign(ctx: &Ctx) -> anyhow::Result<Arc<Campaign>> {
     cache
         .lock()
         .map_err(|_| anyhow::anyhow!("campaign cache poisoned"))?
-        .insert(s, c.clone());
+        .insert((s, order), c.clone());
     Ok(c)
 }
 
@@ -857,7 +870,7 @@ fn era_figure(ctx: &Ctx) -> anyhow::Result<Product> {
         .filter(|v| v.is_finite())
         .fold(0.0f64, |a, v| a.min(*v))
         .floor();
-    let order = SidOptions::default().order as f64;
+    let order = era_order(ctx)? as f64;
     let svfig = Figure {
         id: format!("{id}-sv"),
         title: "singular values".into(),
@@ -981,11 +994,11 @@ fn era_figure(ctx: &Ctx) -> anyhow::Result<Product> {
         animation: None,
     };
     let mut md = String::from(
-        "| mode | f truth (Hz) | f acoss (Hz) | ζ truth (%) | ζ ERA (%) | ζ refined (%) | MAC | EMAC | MPC | decimation |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| mode | f truth (Hz) | f acoss (Hz) | ζ truth (%) | ζ ERA (%) | ζ refined (%) | MAC | EMAC | MPC | decimation | gap order |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (k, m) in c.sid.modes.iter().enumerate() {
         md.push_str(&format!(
-            "| {} | {:.5} | {:.5} | {:.3} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {} |\n",
+            "| {} | {:.5} | {:.5} | {:.3} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {} | {} |\n",
             k + 1,
             m.freq_true_hz,
             m.freq_hz,
@@ -995,16 +1008,21 @@ fn era_figure(ctx: &Ctx) -> anyhow::Result<Product> {
             m.mac_truth,
             m.emac,
             m.mpc,
-            m.decimation
+            m.decimation,
+            m.era.gap_order
         ));
     }
-    let o = SidOptions::default();
+    let o = SidOptions {
+        order: era_order(ctx)?,
+        ..SidOptions::default()
+    };
     let desc = format!(
         "## {title}\n\nPer flexible mode, ERA (Juang & Pappa 1985) on the free decays of the 7 sine-dwell tests \
          (one per actuator; block averaging to ≈{} samples per period; {} block rows, up to {} block columns, \
-         outputs weighted by 1/range; order {}), the mode nearest the FE prediction with the largest modal \
-         singular value, then a weighted nonlinear least-squares refinement of its pole and shape (variable \
-         projection; the other {} strongest ERA modes stay in the fit). Seed {}.\n\n{md}\n{DIFF}",
+         outputs weighted by 1/range; order {}, `--era-order`; \"gap order\" is the order the largest \
+         singular-value gap would choose), of the significant modes near the FE prediction the nearest, then a \
+         weighted nonlinear least-squares refinement of its pole and shape (variable projection; up to {} other \
+         ERA modes stay in the fit). Seed {}.\n\n{md}\n{DIFF}",
         o.samples_per_cycle, o.block_rows, o.max_block_cols, o.order, o.refine_other_modes, c.seed
     );
     let mut j = json_header(id, "CASES 'SYSTEM IDENTIFICATION RESULTS'", title);
@@ -1012,7 +1030,7 @@ fn era_figure(ctx: &Ctx) -> anyhow::Result<Product> {
     j.insert(
         "headline".into(),
         json!(c.sid.modes.iter().map(|m| json!({"mode": m.mode + 1, "freq_hz": m.freq_hz, "zeta": m.zeta, "era_freq_hz": m.era_estimate.0, "era_zeta": m.era_estimate.1,
-            "freq_rel_err": m.freq_hz / m.freq_true_hz - 1.0, "zeta_rel_err": m.zeta / m.zeta_true - 1.0, "mac": m.mac_truth, "emac": m.emac, "mpc": m.mpc, "mac_row": m.mac_all})).collect::<Vec<_>>()),
+            "freq_rel_err": m.freq_hz / m.freq_true_hz - 1.0, "zeta_rel_err": m.zeta / m.zeta_true - 1.0, "mac": m.mac_truth, "emac": m.emac, "mpc": m.mpc, "mac_row": m.mac_all, "gap_order": m.era.gap_order})).collect::<Vec<_>>()),
     );
     let pr = printed()?;
     j.insert(
