@@ -213,6 +213,9 @@ impl CasesConfig {
                 "must divide boom.n_elements (targets sit on nodes)",
             ));
         }
+        if self.actuators.is_empty() {
+            return Err(bad("actuators", "[]".into(), "at least one actuator is required"));
+        }
         for (i, a) in self.actuators.iter().enumerate() {
             if !(a.limit.is_finite() && a.limit > 0.0) {
                 return Err(bad(
