@@ -413,3 +413,22 @@ shape = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
     let e = StructureModes::from_toml(&idx).unwrap_err().to_string();
     assert!(e.contains("lines[0]"), "{e}");
 }
+
+/// Deterministic: the same seed gives bit-identical identification results (the noise is
+/// seeded per test, the parallel per-mode work is collected in order); another seed gives
+/// different data.
+#[test]
+fn campaign_is_deterministic() {
+    let a = default_campaign();
+    let b = campaign(1);
+    for (x, y) in a.modes.iter().zip(&b.modes) {
+        assert_eq!(x.freq_hz.to_bits(), y.freq_hz.to_bits());
+        assert_eq!(x.zeta.to_bits(), y.zeta.to_bits());
+        assert_eq!(x.shape, y.shape);
+    }
+    for (x, y) in a.influence.iter().zip(&b.influence) {
+        assert_eq!(x.b_ls.to_bits(), y.b_ls.to_bits());
+    }
+    let c = campaign(2);
+    assert!(a.modes.iter().zip(&c.modes).any(|(x, y)| x.zeta != y.zeta));
+}
