@@ -18,8 +18,10 @@
 //! noise free and each sensor's range is `range_factor` × its peak over all tests (the
 //! paper's procedure). (3) Measurements: seeded Gaussian noise, quantisation, clipping.
 //! (4) ERA on the block-averaged free decays (about `samples_per_cycle` samples per period
-//! of the target mode), outputs weighted by 1/range; the identified mode is the one
-//! nearest the prediction (within `search_band`) with the largest modal singular value.
+//! of the target mode), outputs weighted by 1/range; of the modes within `search_band` of
+//! the prediction whose modal singular value is at least 5 % of the largest there, the
+//! nearest; then its pole and shape refined by weighted nonlinear least squares
+//! ([`refine`], with the other significant ERA modes kept in the fit).
 //! (5) Shapes at displacement level: $c_s = \phi_s/s^{k_s}$ with $k_s$ = 0 (optical), 1 (gyro),
 //! 2 (accelerometer). (6) Least squares: $y_s(t) \approx c_s\,b\,\xi_s(t)$ with $\xi$ the
 //! response of the identified mode (unit $b$) to the applied input, weights
