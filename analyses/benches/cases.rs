@@ -2,12 +2,14 @@
 //! (free decays), 100 block rows × 100 block columns (H(0) is 5200 × 700), order 16, on
 //! synthetic free decays of 8 lightly damped modes with noise. Also the boom stand-in's
 //! assembly + generalized eigenproblem (294 DOFs) and one full noisy identification
-//! campaign (56 sine-dwell tests, ERA + refinement + influence coefficients).
+//! campaign (56 sine-dwell tests, ERA + refinement + influence coefficients; the plan and
+//! the sensor ranges are computed once, outside the timed loop).
 
 use acoss_analyses::cases::beam::solve;
 use acoss_analyses::cases::era::{EraOptions, era};
 use acoss_analyses::cases::sid::{SidOptions, identify, peaks, plan};
-use acoss_analyses::cases::sim::{CasesConfig, CasesPlant, SensorKind, SensorModel, gaussian_pair};
+use acoss_analyses::cases::sim::{CasesConfig, CasesPlant, SensorKind, SensorModel};
+use acoss_analyses::random::normal_pair;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -28,7 +30,7 @@ fn decays(p: usize, r: usize, n: usize, dt: f64) -> Vec<Vec<f64>> {
                     }
                 }
                 for s in 0..p {
-                    y[k * p + s] += 1e-3 * gaussian_pair(&mut rng).0;
+                    y[k * p + s] += 1e-3 * normal_pair(&mut rng).0;
                 }
             }
             y
@@ -62,11 +64,12 @@ fn bench(c: &mut Criterion) {
     let truth = CasesPlant::new(&model, &cfg).unwrap();
     let disc = truth.discrete().unwrap();
     let opts = SidOptions::default();
-    let pk = peaks(&truth, &disc, &plan(&truth, &opts).unwrap());
+    let tests = plan(&truth, &opts).unwrap();
+    let pk = peaks(&truth, &disc, &tests);
     let kinds: Vec<SensorKind> = truth.sensors.iter().map(|s| s.kind).collect();
     let sm = SensorModel::from_peaks(&pk, &kinds, &cfg.noise);
     g.bench_function("identification_campaign_56_tests", |b| {
-        b.iter(|| black_box(identify(&truth, &sm, &opts).unwrap().modes.len()))
+        b.iter(|| black_box(identify(&truth, &sm, &tests, &opts).unwrap().modes.len()))
     });
     g.finish();
 }

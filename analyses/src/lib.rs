@@ -12,6 +12,7 @@
 //! * [`cases`] — the CASES on-orbit workflow: boom model, simulator, ERA, LQG.
 //! * [`control`] — loop analysis and LQG design of ACOSS-16 Section 6, the certified
 //!   Nyquist test.
+//! * [`random`] — seeded normal deviates for the simulations.
 //! * [`printed`] — printed values of the source documents and comparisons with them.
 #![forbid(unsafe_code)]
 
@@ -24,4 +25,5 @@ pub mod linalg;
 pub mod lti;
 pub mod model;
 pub mod printed;
+pub mod random;
 pub mod section3;

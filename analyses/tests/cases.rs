@@ -5,7 +5,7 @@ use acoss_analyses::cases::beam::{self, BoomParams, ModeKind, PAPER_FREQUENCIES,
 use acoss_analyses::cases::control::{LqgSettings, design, time_to_damp};
 use acoss_analyses::cases::era::{EraOptions, era, mac, mpc};
 use acoss_analyses::cases::shapes::StructureModes;
-use acoss_analyses::cases::sid::{SidOptions, SidResult, identify, peaks, plan};
+use acoss_analyses::cases::sid::{DwellTest, SidOptions, SidResult, identify, peaks, plan};
 use acoss_analyses::cases::sim::{CasesConfig, CasesPlant, SensorKind, SensorModel};
 use acoss_analyses::linalg::c64;
 use std::sync::OnceLock;
@@ -17,6 +17,7 @@ fn config() -> CasesConfig {
 struct Setup {
     truth: CasesPlant,
     sm: SensorModel,
+    tests: Vec<DwellTest>,
 }
 
 fn setup() -> &'static Setup {
@@ -26,10 +27,11 @@ fn setup() -> &'static Setup {
         let model = solve(&cfg.boom, 20).unwrap();
         let truth = CasesPlant::new(&model, &cfg).unwrap();
         let disc = truth.discrete().unwrap();
-        let pk = peaks(&truth, &disc, &plan(&truth, &SidOptions::default()).unwrap());
+        let tests = plan(&truth, &SidOptions::default()).unwrap();
+        let pk = peaks(&truth, &disc, &tests);
         let kinds: Vec<SensorKind> = truth.sensors.iter().map(|s| s.kind).collect();
         let sm = SensorModel::from_peaks(&pk, &kinds, &cfg.noise);
-        Setup { truth, sm }
+        Setup { truth, sm, tests }
     })
 }
 
@@ -38,6 +40,7 @@ fn campaign(seed: u64) -> SidResult {
     identify(
         &s.truth,
         &s.sm,
+        &s.tests,
         &SidOptions {
             seed,
             ..SidOptions::default()
@@ -226,6 +229,7 @@ fn noise_free_campaign_is_exact() {
     let r = identify(
         &s.truth,
         &s.sm,
+        &s.tests,
         &SidOptions {
             noisy: false,
             ..SidOptions::default()

@@ -94,11 +94,7 @@ pub fn design(identified: &CasesPlant, sm: &SensorModel, s: &LqgSettings) -> Res
     let n = disc.n_states();
     let m = disc.n_inputs;
     let p = disc.cx.nrows();
-    let a = Mat::from_fn(n, n, |i, j| {
-        let (bi, bj) = (i / 2, j / 2);
-        if bi != bj { 0.0 } else { disc.blocks[bi][i % 2][j % 2] }
-    });
-    let b = Mat::from_fn(n, m, |i, k| disc.blocks[i / 2][2][i % 2] * disc.b[(i / 2, k)]);
+    let (a, b) = disc.dense_ab();
     let c = disc.cx.clone();
     let d = disc.d.clone();
     let q = Mat::from_fn(n, n, |i, j| {
@@ -124,10 +120,7 @@ pub fn design(identified: &CasesPlant, sm: &SensorModel, s: &LqgSettings) -> Res
     let mut regulator_zeta: Vec<f64> = ev
         .iter()
         .filter(|z| z.im > 0.0)
-        .map(|z| {
-            let sc = crate::linalg::c64::new(z.norm().ln(), z.im.atan2(z.re)) / identified.dt_s;
-            -sc.re / sc.norm()
-        })
+        .map(|z| super::era::eig_to_mode(*z, identified.dt_s).2)
         .collect();
     regulator_zeta.sort_by(f64::total_cmp);
     let est = crate::lti::zeros::poles(&kal.closed_loop)?;

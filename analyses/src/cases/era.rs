@@ -130,7 +130,8 @@ fn hankel(decays: &[&[f64]], p: usize, weights: &[f64], shift: usize, a: usize, 
     })
 }
 
-fn eig_to_mode(z: c64, dt: f64) -> (c64, f64, f64) {
+/// Discrete eigenvalue $z$ → $(s = \ln z/\Delta t,\ f = |s|/2\pi,\ \zeta = -\operatorname{Re}s/|s|)$.
+pub(crate) fn eig_to_mode(z: c64, dt: f64) -> (c64, f64, f64) {
     let s = c64::new(z.norm().ln() / dt, z.im.atan2(z.re) / dt);
     let w = s.norm();
     let zeta = if w > 0.0 { -s.re / w } else { 0.0 };

@@ -44,6 +44,21 @@ pub enum CasesError {
     Linalg(#[from] LinalgError),
 }
 
+/// Parses a TOML file into `T`; syntax errors name `(file)`, type and key errors the
+/// field path (e.g. `modes[1].shape`).
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, CasesError> {
+    let de = toml::Deserializer::parse(text).map_err(|e| CasesError::InvalidParameter {
+        field: "(file)".into(),
+        value: String::new(),
+        reason: e.to_string(),
+    })?;
+    serde_path_to_error::deserialize(de).map_err(|e| CasesError::InvalidParameter {
+        field: e.path().to_string(),
+        value: String::new(),
+        reason: e.inner().to_string(),
+    })
+}
+
 /// One row of the paper's "SYSTEM IDENTIFICATION RESULTS" table.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -108,11 +108,7 @@ fn bad(field: String, value: String, reason: &str) -> CasesError {
 impl StructureModes {
     /// Parses and validates a TOML structure file.
     pub fn from_toml(text: &str) -> Result<Self, CasesError> {
-        let de = toml::Deserializer::parse(text).map_err(|e| bad("(file)".into(), "".into(), &e.to_string()))?;
-        let s: StructureModes = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            bad(path, "".into(), &e.inner().to_string())
-        })?;
+        let s: StructureModes = super::parse_toml(text)?;
         s.validate()?;
         Ok(s)
     }

@@ -320,22 +320,15 @@ fn output_order(kind: SensorKind) -> i32 {
 /// Response of a unit-$b$ mode (ω, ζ) to input `f(k)` at the sensor kinds, as
 /// (displacement, rate, acceleration) per sample, exact ZOH.
 fn unit_mode_response(omega: f64, zeta: f64, dt: f64, f: &[f64]) -> Result<Vec<[f64; 3]>, CasesError> {
-    let fm = Mat::from_fn(2, 2, |r, c| match (r, c) {
-        (0, 1) => 1.0,
-        (1, 0) => -omega * omega,
-        (1, 1) => -2.0 * zeta * omega,
-        _ => 0.0,
-    });
-    let g = Mat::from_fn(2, 1, |r, _| if r == 1 { 1.0 } else { 0.0 });
-    let (a, b) = crate::lti::discretize::zoh(&fm, &g, dt)?;
+    let (a, b) = crate::lti::discretize::mode_zoh(omega, zeta, dt)?;
     let (mut q, mut v) = (0.0, 0.0);
     let mut out = Vec::with_capacity(f.len());
     for &fk in f {
         out.push([q, v, -omega * omega * q - 2.0 * zeta * omega * v + fk]);
-        let qn = a[(0, 0)] * q + a[(0, 1)] * v + b[(0, 0)] * fk;
-        let vn = a[(1, 0)] * q + a[(1, 1)] * v + b[(1, 0)] * fk;
-        q = qn;
-        v = vn;
+        (q, v) = (
+            a[0][0] * q + a[0][1] * v + b[0] * fk,
+            a[1][0] * q + a[1][1] * v + b[1] * fk,
+        );
     }
     Ok(out)
 }
@@ -343,10 +336,15 @@ fn unit_mode_response(omega: f64, zeta: f64, dt: f64, f: &[f64]) -> Result<Vec<[
 /// What one mode's tests give: the identified mode, its influence coefficients, a trace.
 type ModeOutcome = (ModeId, Vec<Influence>, Trace);
 
-/// Runs the whole campaign on `truth` with the sensor model `sm`.
-pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Result<SidResult, CasesError> {
+/// Runs the campaign `tests` (from [`plan`] with the same `opts`) on `truth` with the
+/// sensor model `sm` (whose ranges came from [`peaks`] of the same tests).
+pub fn identify(
+    truth: &CasesPlant,
+    sm: &SensorModel,
+    tests: &[DwellTest],
+    opts: &SidOptions,
+) -> Result<SidResult, CasesError> {
     let disc = truth.discrete()?;
-    let tests = plan(truth, opts)?;
     let p = truth.sensors.len();
     let m = truth.actuators.len();
     let nf = truth.n_modes() - truth.n_rigid;
@@ -458,21 +456,21 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
             let sgn = if real[imax] < 0.0 { -1.0 } else { 1.0 };
             let shape: Vec<f64> = real.iter().map(|v| sgn * v / wn).collect();
             let i_true = truth.n_rigid + j;
-            let truth_w: Vec<f64> = (0..p).map(|s| truth.c[(s, i_true)] * weights[s]).collect();
             let disp_w: Vec<crate::linalg::c64> = disp.iter().zip(&weights).map(|(v, w)| *v * *w).collect();
+            let mac_all: Vec<f64> = (0..nf)
+                .map(|q| {
+                    let tw: Vec<f64> = (0..p).map(|s| truth.c[(s, truth.n_rigid + q)] * weights[s]).collect();
+                    mac(&disp_w, &tw)
+                })
+                .collect();
             let mode = ModeId {
                 mode: j,
                 freq_true_hz: f_pred,
                 zeta_true: truth.zeta[i_true],
                 freq_hz: best.freq_hz,
                 zeta: best.zeta,
-                mac_truth: mac(&disp_w, &truth_w),
-                mac_all: (0..nf)
-                    .map(|q| {
-                        let tw: Vec<f64> = (0..p).map(|s| truth.c[(s, truth.n_rigid + q)] * weights[s]).collect();
-                        mac(&disp_w, &tw)
-                    })
-                    .collect(),
+                mac_truth: mac_all[j],
+                mac_all,
                 emac: best.emac,
                 mpc: super::era::mpc(&disp_w),
                 msv: best.msv,
@@ -651,7 +649,7 @@ pub fn identify(truth: &CasesPlant, sm: &SensorModel, opts: &SidOptions) -> Resu
         modes,
         influence,
         identified,
-        tests,
+        tests: tests.to_vec(),
         traces,
     })
 }

@@ -18,9 +18,10 @@
 
 use super::CasesError;
 use super::beam::{BeamModel, BoomParams, ModeKind};
-use crate::lti::discretize::zoh;
+use crate::lti::discretize::mode_zoh;
+use crate::random::normal_pair;
 use faer::Mat;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -165,16 +166,7 @@ pub const CONFIG_SCHEMA: &str = "acoss-cases-config/1";
 impl CasesConfig {
     /// Parses and validates the TOML configuration.
     pub fn from_toml(text: &str) -> Result<Self, CasesError> {
-        let de = toml::Deserializer::parse(text).map_err(|e| CasesError::InvalidParameter {
-            field: "(file)".into(),
-            value: String::new(),
-            reason: e.to_string(),
-        })?;
-        let c: CasesConfig = serde_path_to_error::deserialize(de).map_err(|e| CasesError::InvalidParameter {
-            field: e.path().to_string(),
-            value: String::new(),
-            reason: e.inner().to_string(),
-        })?;
+        let c: CasesConfig = super::parse_toml(text)?;
         c.validate()?;
         Ok(c)
     }
@@ -452,16 +444,8 @@ impl CasesPlant {
         let m = self.actuators.len();
         let mut blocks = Vec::with_capacity(n);
         for i in 0..n {
-            let (w, z) = (self.omega_rad_per_s[i], self.zeta[i]);
-            let f = Mat::from_fn(2, 2, |r, c| match (r, c) {
-                (0, 1) => 1.0,
-                (1, 0) => -w * w,
-                (1, 1) => -2.0 * z * w,
-                _ => 0.0,
-            });
-            let g = Mat::from_fn(2, 1, |r, _| if r == 1 { 1.0 } else { 0.0 });
-            let (a, b) = zoh(&f, &g, self.dt_s)?;
-            blocks.push([[a[(0, 0)], a[(0, 1)]], [a[(1, 0)], a[(1, 1)]], [b[(0, 0)], b[(1, 0)]]]);
+            let (a, b) = mode_zoh(self.omega_rad_per_s[i], self.zeta[i], self.dt_s)?;
+            blocks.push([a[0], a[1], b]);
         }
         let (cx, d) = self.output_maps();
         let sparse = |m: &Mat<f64>| -> Vec<Vec<(usize, f64)>> {
@@ -514,6 +498,23 @@ impl DiscreteModal {
     /// Number of states.
     pub fn n_states(&self) -> usize {
         2 * self.blocks.len()
+    }
+
+    /// The dense block-diagonal $A = \mathrm{diag}(\Phi_i)$ and $B$ with rows
+    /// $\Gamma_i b_i^\mathsf{T}$ (for the Riccati designs; [`Self::step`] uses the blocks).
+    pub fn dense_ab(&self) -> (Mat<f64>, Mat<f64>) {
+        let n = self.n_states();
+        let a = Mat::from_fn(n, n, |i, j| {
+            if i / 2 == j / 2 {
+                self.blocks[i / 2][i % 2][j % 2]
+            } else {
+                0.0
+            }
+        });
+        let b = Mat::from_fn(n, self.n_inputs, |i, k| {
+            self.blocks[i / 2][2][i % 2] * self.b[(i / 2, k)]
+        });
+        (a, b)
     }
 
     /// Measurement (noise free) $y = C_x x + Du$ into `y`.
@@ -609,7 +610,7 @@ impl SensorModel {
                 let n = match spare.take() {
                     Some(n) => n,
                     None => {
-                        let (a, b) = gaussian_pair(&mut rng);
+                        let (a, b) = normal_pair(&mut rng);
                         spare = Some(b);
                         a
                     }
@@ -619,15 +620,6 @@ impl SensorModel {
             }
         }
     }
-}
-
-/// Two independent standard normal samples (Box–Muller; `rand` without `rand_distr`).
-pub fn gaussian_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random::<f64>();
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
-    (r * c, r * s)
 }
 
 /// Open-loop response to an impulse of `impulse_n_s` (N·s or N·m·s) on actuator `a`: the

@@ -11,9 +11,10 @@ use super::discrete::DiscreteModal;
 use super::{KalmanSetup, LikelihoodError};
 use crate::lti::lqg::kalman_steady;
 use crate::model::ModalModel;
+use crate::random::normal_pair;
 use faer::Mat;
 use faer::linalg::solvers::Solve;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// Sample mean of $L_k$ over `n` samples after `burn_in`, and its standard error.
@@ -48,12 +49,7 @@ pub fn mean_nll(
     })?;
     let log_det: f64 = (0..no).map(|i| 2.0 * llt.L()[(i, i)].ln()).sum();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut normal = move || {
-        // Box–Muller.
-        let u1: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
-        let u2: f64 = rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    };
+    let mut normal = move || normal_pair(&mut rng).0;
     let (nt, nm) = (dt.n_states(), dm.n_states());
     let mut xt = vec![0.0; nt];
     let mut xh = vec![0.0; nm];

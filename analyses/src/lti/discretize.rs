@@ -67,6 +67,16 @@ pub fn zoh(f: &Mat<f64>, g: &Mat<f64>, t: f64) -> Result<(Mat<f64>, Mat<f64>), L
     Ok((a, b))
 }
 
+/// Exact ZOH of one mode $\ddot q + 2\zeta\omega\dot q + \omega^2 q = f$ (state $(q, \dot q)$,
+/// unit input): the rows of $\Phi = e^{FT}$ and the column $\Gamma = \int_0^T e^{Fs}ds\,e_2$,
+/// through [`zoh`] (so $\omega = 0$, a rigid-body mode, needs no special case).
+pub fn mode_zoh(omega: f64, zeta: f64, t: f64) -> Result<([[f64; 2]; 2], [f64; 2]), LinalgError> {
+    let f = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-omega * omega, -2.0 * zeta * omega]][i][j]);
+    let g = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 } else { 0.0 });
+    let (a, b) = zoh(&f, &g, t)?;
+    Ok(([[a[(0, 0)], a[(0, 1)]], [a[(1, 0)], a[(1, 1)]]], [b[(0, 0)], b[(1, 0)]]))
+}
+
 /// Van Loan's exact discrete covariance $Q_d$ of continuous white noise with
 /// (state-level) intensity $Q_c = G_w W_c G_w^\mathsf{T}$ over one sample interval.
 pub fn van_loan(f: &Mat<f64>, qc: &Mat<f64>, t: f64) -> Result<Mat<f64>, LinalgError> {

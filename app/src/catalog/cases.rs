@@ -8,7 +8,7 @@ use crate::error::BadInput;
 use acoss_analyses::cases::beam::{self, BeamModel, ModeKind, PAPER_FREQUENCIES};
 use acoss_analyses::cases::control::{DampTest, LqgCompensator, LqgSettings, design, time_to_damp};
 use acoss_analyses::cases::shapes::{StationPoint, StructureModes, from_beam};
-use acoss_analyses::cases::sid::{SidOptions, SidResult, dwell_amplitude, identify, peaks, plan};
+use acoss_analyses::cases::sid::{DwellTest, SidOptions, SidResult, dwell_amplitude, identify, peaks, plan};
 use acoss_analyses::cases::sim::{CasesConfig, CasesPlant, SensorKind, SensorModel, impulse_response, last_time_above};
 use acoss_analyses::cases::{CasesError, CasesPrinted};
 use acoss_viz::figure::{Axis, Dash, Figure, Marker, Panel, Series, Style, palette};
@@ -33,7 +33,7 @@ struct Base {
     model: BeamModel,
     truth: CasesPlant,
     sm: SensorModel,
-    n_tests: usize,
+    tests: Vec<DwellTest>,
 }
 
 /// The identification campaign (cached per seed: several items share it).
@@ -68,7 +68,7 @@ fn base() -> anyhow::Result<Arc<Base>> {
         model,
         truth,
         sm,
-        n_tests: tests.len(),
+        tests,
     });
     Ok(BASE.get_or_init(|| b).clone())
 }
@@ -105,7 +105,7 @@ fn campaign(ctx: &Ctx) -> anyhow::Result<Arc<Campaign>> {
         let pb = indicatif::ProgressBar::new_spinner();
         pb.set_message(format!(
             "CASES: {} sine-dwell tests, ERA and influence coefficients (seed {s})",
-            b.n_tests
+            b.tests.len()
         ));
         pb.enable_steady_tick(std::time::Duration::from_millis(120));
         Some(pb)
@@ -117,7 +117,7 @@ fn campaign(ctx: &Ctx) -> anyhow::Result<Arc<Campaign>> {
         order,
         ..SidOptions::default()
     };
-    let sid = identify(&b.truth, &b.sm, &opts).map_err(cases_err)?;
+    let sid = identify(&b.truth, &b.sm, &b.tests, &opts).map_err(cases_err)?;
     if let Some(pb) = bar {
         pb.finish_and_clear();
     }
@@ -772,7 +772,7 @@ fn sine_dwell(ctx: &Ctx, k: usize) -> anyhow::Result<Product> {
         },
         t_dwell,
         c.base.sm.range[tr.sensor],
-        c.base.n_tests,
+        c.base.tests.len(),
         if sensor.kind == SensorKind::Optical {
             c.base.cfg.noise.optical_3sigma_pct
         } else {
@@ -1331,6 +1331,41 @@ fn closed_loop(ctx: &Ctx) -> anyhow::Result<Product> {
         y: vec![v; t.len()],
         style: Style::reference(Dash::Dashed, [200, 0, 120]),
     };
+    // One panel per run: the tip displacement with the ± threshold (legend names carry
+    // `sfx` so the two panels' CSV columns stay distinct).
+    let tip_panel = |name: &str, title: &str, curve: &str, k: usize, y: &[f64], sfx: &str| {
+        let csv_sfx = if sfx.is_empty() { "" } else { "_2" };
+        Panel {
+            name: name.into(),
+            title: title.into(),
+            y_axis: Axis::linear(
+                "tip displacement",
+                "m",
+                (-top, top),
+                nice_step(top / 2.0),
+                &format!("tip_{name}_m"),
+            ),
+            series: vec![
+                Series {
+                    name: curve.into(),
+                    csv_name: format!("tip_{name}_m"),
+                    y: y.to_vec(),
+                    style: Style::solid(k),
+                },
+                level(
+                    test.threshold_m,
+                    &format!("threshold (+){sfx}"),
+                    &format!("threshold_plus_m{csv_sfx}"),
+                ),
+                level(
+                    -test.threshold_m,
+                    &format!("threshold (−){sfx}"),
+                    &format!("threshold_minus_m{csv_sfx}"),
+                ),
+            ],
+            markers: vec![],
+        }
+    };
     let t_end = s.total_s;
     let fig = Figure {
         id: id.into(),
@@ -1339,44 +1374,22 @@ fn closed_loop(ctx: &Ctx) -> anyhow::Result<Product> {
         x_axis: Axis::linear("time", "s", (0.0, t_end), 250.0, "t_s"),
         x: t.clone(),
         panels: vec![
-            Panel {
-                name: "open".into(),
-                title: "tip displacement, loop open after 60 s (0.5 % damping)".into(),
-                y_axis: Axis::linear("tip displacement", "m", (-top, top), nice_step(top / 2.0), "tip_open_m"),
-                series: vec![
-                    Series {
-                        name: "open loop".into(),
-                        csv_name: "tip_open_m".into(),
-                        y: test.open.tip_m.clone(),
-                        style: Style::solid(0),
-                    },
-                    level(test.threshold_m, "threshold (+)", "threshold_plus_m"),
-                    level(-test.threshold_m, "threshold (−)", "threshold_minus_m"),
-                ],
-                markers: vec![],
-            },
-            Panel {
-                name: "closed".into(),
-                title: "tip displacement, LQG on after 60 s".into(),
-                y_axis: Axis::linear(
-                    "tip displacement",
-                    "m",
-                    (-top, top),
-                    nice_step(top / 2.0),
-                    "tip_closed_m",
-                ),
-                series: vec![
-                    Series {
-                        name: "closed loop".into(),
-                        csv_name: "tip_closed_m".into(),
-                        y: test.closed.tip_m.clone(),
-                        style: Style::solid(2),
-                    },
-                    level(test.threshold_m, "threshold (+) ", "threshold_plus_m_2"),
-                    level(-test.threshold_m, "threshold (−) ", "threshold_minus_m_2"),
-                ],
-                markers: vec![],
-            },
+            tip_panel(
+                "open",
+                "tip displacement, loop open after 60 s (0.5 % damping)",
+                "open loop",
+                0,
+                &test.open.tip_m,
+                "",
+            ),
+            tip_panel(
+                "closed",
+                "tip displacement, LQG on after 60 s",
+                "closed loop",
+                2,
+                &test.closed.tip_m,
+                " ",
+            ),
             Panel {
                 name: "commands".into(),
                 title: "commands / limit".into(),
