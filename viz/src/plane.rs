@@ -10,12 +10,12 @@ use crate::figure::{Axis, Figure, Marker, Panel, Series, Style};
 use crate::files::Outputs;
 use crate::png::{PngError, draw_err, draw_legend, draw_panel, encode_png, ensure_font};
 use crate::rrd::{
-    FRAME_H, FRAME_W, FrameMap, RrdError, description_view, legend_slot, log_panel_at, panel_bounds, recording_id,
+    FRAME_H, FRAME_W, FrameMap, Recording, RrdError, description_view, legend_slot, log_panel_at, panel_bounds, sdk,
 };
 use crate::{PNG_PANEL_HEIGHT, PNG_WIDTH, VizError, json_bytes};
 use plotters::prelude::*;
 use plotters::style::Color as _;
-use rerun::{Color, LineStrips2D, Points2D, Radius, RecordingStreamBuilder, TextDocument};
+use rerun::{Color, LineStrips2D, Points2D, Radius};
 use std::path::Path;
 
 /// How the points of a set are drawn.
@@ -124,10 +124,6 @@ const GLYPH: f32 = 7.0;
 
 fn rgb(c: [u8; 3]) -> Color {
     Color::from_rgb(c[0], c[1], c[2])
-}
-
-fn sdk<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
-    move |e| RrdError::Sdk(id.to_string(), e.to_string())
 }
 
 impl PlanePanel {
@@ -356,38 +352,32 @@ fn blueprint(pf: &PlaneFigure) -> BlueprintSpec {
 /// The recording.
 pub fn plane_rrd(pf: &PlaneFigure) -> Result<Vec<u8>, RrdError> {
     let id = pf.id.as_str();
-    let (rec, storage) = RecordingStreamBuilder::new("acoss")
-        .recording_id(recording_id(id))
-        .recording_name(pf.id.clone())
-        .memory()
-        .map_err(sdk(id))?;
-    crate::blueprint::send(&rec, &recording_id(id), &blueprint(pf)).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-    rec.log_static("description", &TextDocument::from_markdown(pf.description_md.clone()))
-        .map_err(sdk(id))?;
+    let r = Recording::open(id, &blueprint(pf), &pf.description_md)?;
+    let rec = &r.rec;
     for (k, part) in pf.parts.iter().enumerate() {
         match part {
             Part::Plane(p) => {
                 let base = format!("parts/p{k}");
                 let ff = p.frame_figure(id);
-                log_panel_at(&rec, &ff, &ff.panels[0], &base)?;
+                log_panel_at(rec, &ff, &ff.panels[0], &base)?;
                 let map = FrameMap::for_panel(&ff, &ff.panels[0]);
                 let mut slot = p.curves.len();
                 for s in &p.sets {
-                    log_set(&rec, id, p, &map, s, &format!("{base}/sets/{}", s.csv_name), true)?;
-                    log_legend_entry(&rec, id, &base, slot, s)?;
+                    log_set(rec, id, p, &map, s, &format!("{base}/sets/{}", s.csv_name), true)?;
+                    log_legend_entry(rec, id, &base, slot, s)?;
                     slot += 1;
                 }
                 if let Some(a) = &p.animation {
                     if let Some(last) = a.frames.last() {
                         for s in &last.sets {
-                            log_legend_entry(&rec, id, &base, slot, s)?;
+                            log_legend_entry(rec, id, &base, slot, s)?;
                             slot += 1;
                         }
                     }
                     for f in &a.frames {
                         rec.set_time_sequence(a.timeline, f.index);
                         for s in &f.sets {
-                            log_set(&rec, id, p, &map, s, &format!("{base}/animated/{}", s.csv_name), false)?;
+                            log_set(rec, id, p, &map, s, &format!("{base}/animated/{}", s.csv_name), false)?;
                         }
                         rec.log(
                             format!("{base}/animated/caption"),
@@ -405,13 +395,12 @@ pub fn plane_rrd(pf: &PlaneFigure) -> Result<Vec<u8>, RrdError> {
             }
             Part::Lines(f) => {
                 for (j, panel) in f.panels.iter().enumerate() {
-                    log_panel_at(&rec, f, panel, &format!("parts/p{k}_{j}"))?;
+                    log_panel_at(rec, f, panel, &format!("parts/p{k}_{j}"))?;
                 }
             }
         }
     }
-    rec.flush_blocking().map_err(sdk(id))?;
-    storage.drain_as_bytes().map_err(sdk(id))
+    r.finish()
 }
 
 fn draw_plane(

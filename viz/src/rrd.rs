@@ -31,8 +31,39 @@ pub enum RrdError {
     Sdk(String, String),
 }
 
-fn sdk<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
+/// Maps an SDK error of recording `id` to [`RrdError::Sdk`].
+pub(crate) fn sdk<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
     move |e| RrdError::Sdk(id.to_string(), e.to_string())
+}
+
+/// An in-memory recording whose blueprint and text panel are already logged.
+pub(crate) struct Recording<'a> {
+    /// The stream to log into.
+    pub rec: rerun::RecordingStream,
+    storage: rerun::sink::MemorySinkStorage,
+    id: &'a str,
+}
+
+impl<'a> Recording<'a> {
+    /// Opens recording `id` (deterministic ids), sends `spec` as its active and default
+    /// blueprint and logs `description_md` at `/description`.
+    pub(crate) fn open(id: &'a str, spec: &BlueprintSpec, description_md: &str) -> Result<Self, RrdError> {
+        let (rec, storage) = RecordingStreamBuilder::new("acoss")
+            .recording_id(recording_id(id))
+            .recording_name(id.to_string())
+            .memory()
+            .map_err(sdk(id))?;
+        crate::blueprint::send(&rec, &recording_id(id), spec).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
+        rec.log_static("description", &TextDocument::from_markdown(description_md.to_string()))
+            .map_err(sdk(id))?;
+        Ok(Recording { rec, storage, id })
+    }
+
+    /// Flushes and returns the `.rrd` bytes.
+    pub(crate) fn finish(self) -> Result<Vec<u8>, RrdError> {
+        self.rec.flush_blocking().map_err(sdk(self.id))?;
+        self.storage.drain_as_bytes().map_err(sdk(self.id))
+    }
 }
 
 /// Text ink on the white plot background.
@@ -468,21 +499,11 @@ pub fn recording_id(id: &str) -> String {
 
 /// Encodes the figure as an `.rrd` (recording plus blueprint) in memory.
 pub fn figure_rrd(fig: &Figure) -> Result<Vec<u8>, RrdError> {
-    let id = fig.id.as_str();
-    let (rec, storage) = RecordingStreamBuilder::new("acoss")
-        .recording_id(recording_id(id))
-        .recording_name(fig.id.clone())
-        .memory()
-        .map_err(sdk(id))?;
-    crate::blueprint::send(&rec, &recording_id(id), &figure_blueprint(fig))
-        .map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-    rec.log_static("description", &TextDocument::from_markdown(fig.description_md.clone()))
-        .map_err(sdk(id))?;
+    let r = Recording::open(&fig.id, &figure_blueprint(fig), &fig.description_md)?;
     for p in &fig.panels {
-        log_panel(&rec, fig, p)?;
+        log_panel(&r.rec, fig, p)?;
     }
-    rec.flush_blocking().map_err(sdk(id))?;
-    storage.drain_as_bytes().map_err(sdk(id))
+    r.finish()
 }
 
 #[cfg(test)]

@@ -4,11 +4,11 @@
 
 use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
 use crate::files::Outputs;
-use crate::rrd::{RrdError, recording_id};
+use crate::rrd::{Recording, RrdError, sdk};
 use crate::{Figure, PNG_PANEL_HEIGHT, PNG_WIDTH, VizError, json_bytes};
 use acoss_analyses::cases::shapes::StructureModes;
 use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
-use rerun::{Boxes3D, Color, LineStrips3D, Points3D, Radius, RecordingStreamBuilder, TextDocument};
+use rerun::{Boxes3D, Color, LineStrips3D, Points3D, Radius};
 use std::path::Path;
 
 /// Name of the animation timeline.
@@ -29,10 +29,6 @@ pub struct StructureFigure {
     pub frames_per_cycle: usize,
     /// 2-D projections for the PNG and CSV.
     pub projections: Figure,
-}
-
-fn err<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
-    move |e| RrdError::Sdk(id.to_string(), e.to_string())
 }
 
 fn station_color(kind: &str) -> Color {
@@ -92,14 +88,8 @@ fn blueprint(sf: &StructureFigure) -> BlueprintSpec {
 pub fn structure_rrd(sf: &StructureFigure) -> Result<Vec<u8>, RrdError> {
     let id = sf.id.as_str();
     let s = &sf.structure;
-    let (rec, storage) = RecordingStreamBuilder::new("acoss")
-        .recording_id(recording_id(id))
-        .recording_name(sf.id.clone())
-        .memory()
-        .map_err(err(id))?;
-    crate::blueprint::send(&rec, &recording_id(id), &blueprint(sf)).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-    rec.log_static("description", &TextDocument::from_markdown(sf.description_md.clone()))
-        .map_err(err(id))?;
+    let r = Recording::open(id, &blueprint(sf), &sf.description_md)?;
+    let rec = &r.rec;
     let strips = |pos: &dyn Fn(usize) -> [f32; 3]| -> Vec<Vec<[f32; 3]>> {
         s.lines.iter().map(|l| l.iter().map(|&n| pos(n)).collect()).collect()
     };
@@ -112,7 +102,7 @@ pub fn structure_rrd(sf: &StructureFigure) -> Result<Vec<u8>, RrdError> {
                 .with_colors([Color::from_rgb(170, 170, 170)])
                 .with_radii([Radius::new_ui_points(1.0)]),
         )
-        .map_err(err(id))?;
+        .map_err(sdk(id))?;
         if !s.boxes.is_empty() {
             rec.log_static(
                 format!("{base}/base"),
@@ -127,7 +117,7 @@ pub fn structure_rrd(sf: &StructureFigure) -> Result<Vec<u8>, RrdError> {
                 .with_labels(s.boxes.iter().map(|b| b.label.clone()))
                 .with_colors([Color::from_rgb(120, 120, 140)]),
             )
-            .map_err(err(id))?;
+            .map_err(sdk(id))?;
         }
     }
     let n = sf.frames_per_cycle.max(4);
@@ -144,7 +134,7 @@ pub fn structure_rrd(sf: &StructureFigure) -> Result<Vec<u8>, RrdError> {
                     .with_colors([Color::from_rgb(31, 119, 180)])
                     .with_radii([Radius::new_ui_points(2.5)]),
             )
-            .map_err(err(id))?;
+            .map_err(sdk(id))?;
             // Stations are labelled; targets (many) carry labels shown on hover only.
             for (sub, is_target) in [("targets", true), ("stations", false)] {
                 let pts: Vec<_> = s.points.iter().filter(|p| (p.kind == "target") == is_target).collect();
@@ -159,13 +149,12 @@ pub fn structure_rrd(sf: &StructureFigure) -> Result<Vec<u8>, RrdError> {
                         .with_radii([Radius::new_ui_points(if is_target { 3.0 } else { 5.0 })])
                         .with_show_labels(!is_target),
                 )
-                .map_err(err(id))?;
+                .map_err(sdk(id))?;
             }
         }
     }
     rec.reset_time();
-    rec.flush_blocking().map_err(err(id))?;
-    storage.drain_as_bytes().map_err(err(id))
+    r.finish()
 }
 
 /// `<id>.rrd`, `<id>.png` (projections), `<id>.csv` (projection data), `<id>.json`.

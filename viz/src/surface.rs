@@ -9,12 +9,12 @@ use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
 use crate::figure::{Axis, Figure, Scale};
 use crate::files::Outputs;
 use crate::png::{PngError, draw_err, draw_legend, draw_panel, encode_png, ensure_font};
-use crate::rrd::{RrdError, description_view, log_panel_at, panel_bounds, recording_id};
+use crate::rrd::{Recording, RrdError, description_view, log_panel_at, panel_bounds, sdk};
 use crate::{PNG_WIDTH, VizError, json_bytes};
 use plotters::prelude::*;
 use plotters::style::Color as _;
 use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
-use rerun::{Color, Image, LineStrips3D, Mesh3D, Points2D, Points3D, Radius, RecordingStreamBuilder, TextDocument};
+use rerun::{Color, Image, LineStrips3D, Mesh3D, Points2D, Points3D, Radius};
 use std::path::Path;
 
 /// A labelled point on the surface (truth, minima).
@@ -180,10 +180,6 @@ fn rgb(c: [u8; 3]) -> Color {
     Color::from_rgb(c[0], c[1], c[2])
 }
 
-fn rrd_err<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
-    move |e| RrdError::Sdk(id.to_string(), e.to_string())
-}
-
 /// The blueprint: 3-D surface and heat map on the left, slices in the middle, text right.
 fn blueprint(sf: &SurfaceFigure) -> BlueprintSpec {
     let eye = EyeControls3D::new()
@@ -226,14 +222,8 @@ fn blueprint(sf: &SurfaceFigure) -> BlueprintSpec {
 /// The recording.
 pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
     let id = sf.id.as_str();
-    let (rec, storage) = RecordingStreamBuilder::new("acoss")
-        .recording_id(recording_id(id))
-        .recording_name(sf.id.clone())
-        .memory()
-        .map_err(rrd_err(id))?;
-    crate::blueprint::send(&rec, &recording_id(id), &blueprint(sf)).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-    rec.log_static("description", &TextDocument::from_markdown(sf.description_md.clone()))
-        .map_err(rrd_err(id))?;
+    let r = Recording::open(id, &blueprint(sf), &sf.description_md)?;
+    let rec = &r.rec;
     let (zlo, zhi) = sf.z_range();
     let h = |z: f64| (HEIGHT as f64 * (z - zlo) / (zhi - zlo)) as f32;
     // Mesh.
@@ -261,7 +251,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
         "surface/mesh",
         &Mesh3D::new(pos).with_vertex_colors(cols).with_triangle_indices(tri),
     )
-    .map_err(rrd_err(id))?;
+    .map_err(sdk(id))?;
     // Base frame with ticks.
     let frame = vec![
         vec![
@@ -279,7 +269,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
             .with_colors([rgb([60, 60, 60])])
             .with_radii([Radius::new_ui_points(1.0)]),
     )
-    .map_err(rrd_err(id))?;
+    .map_err(sdk(id))?;
     let mut tick_pos = Vec::new();
     let mut tick_lbl = Vec::new();
     for (k, xv) in [0.0, 0.5, 1.0].map(|f| sf.x_at(f)).into_iter().enumerate() {
@@ -306,7 +296,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
             .with_radii([Radius::new_ui_points(0.0)])
             .with_show_labels(true),
     )
-    .map_err(rrd_err(id))?;
+    .map_err(sdk(id))?;
     if !sf.points.is_empty() {
         let p3: Vec<[f32; 3]> = sf
             .points
@@ -324,7 +314,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
                 .with_radii([Radius::new_ui_points(6.0)])
                 .with_show_labels(true),
         )
-        .map_err(rrd_err(id))?;
+        .map_err(sdk(id))?;
     }
     // Heat map: image of nx × ny pixels, ζ upward (row 0 = largest y), placed in [0,1]².
     let (w_px, h_px) = (nx as u32, ny as u32);
@@ -338,7 +328,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
         }
     }
     rec.log_static("heatmap/image", &Image::from_rgb24(img, [w_px, h_px]))
-        .map_err(rrd_err(id))?;
+        .map_err(sdk(id))?;
     // The image occupies pixel space [0, nx] × [0, ny]: scale it onto the unit square the
     // labels and points use (y down, ζ up).
     let sx = nx as f32;
@@ -347,7 +337,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
         "heatmap/image",
         &rerun::Transform3D::from_scale([1.0 / sx, 1.0 / sy, 1.0]),
     )
-    .map_err(rrd_err(id))?;
+    .map_err(sdk(id))?;
     if !sf.points.is_empty() {
         rec.log_static(
             "heatmap/points",
@@ -361,7 +351,7 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
             .with_show_labels(true)
             .with_draw_order(50.0),
         )
-        .map_err(rrd_err(id))?;
+        .map_err(sdk(id))?;
     }
     let mut lp = Vec::new();
     let mut ll = Vec::new();
@@ -390,13 +380,12 @@ pub fn surface_rrd(sf: &SurfaceFigure) -> Result<Vec<u8>, RrdError> {
             .with_show_labels(true)
             .with_colors([rgb([250, 250, 250])]),
     )
-    .map_err(rrd_err(id))?;
+    .map_err(sdk(id))?;
     // Slices.
     for (k, f) in sf.slices.iter().enumerate() {
-        log_panel_at(&rec, f, &f.panels[0], &format!("slices/s{k}"))?;
+        log_panel_at(rec, f, &f.panels[0], &format!("slices/s{k}"))?;
     }
-    rec.flush_blocking().map_err(rrd_err(id))?;
-    storage.drain_as_bytes().map_err(rrd_err(id))
+    r.finish()
 }
 
 /// The PNG: heat map with the marked points on top, the slices below.

@@ -4,10 +4,10 @@
 
 use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
 use crate::files::Outputs;
-use crate::rrd::{RrdError, description_view, recording_id};
+use crate::rrd::{Recording, RrdError, description_view, sdk};
 use crate::{Figure, PNG_PANEL_HEIGHT, PNG_WIDTH, VizError, json_bytes};
 use rerun::external::re_sdk_types::blueprint::archetypes::TimeAxis;
-use rerun::{RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn};
+use rerun::{Scalars, SeriesLines, TimeColumn};
 use std::path::Path;
 
 /// Name of the timeline.
@@ -49,18 +49,9 @@ fn slug(s: &str) -> String {
         .collect()
 }
 
-fn err<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
-    move |e| RrdError::Sdk(id.to_string(), e.to_string())
-}
-
 /// The recording.
 pub fn timeline_rrd(tf: &TimelineFigure) -> Result<Vec<u8>, RrdError> {
     let id = tf.figure.id.as_str();
-    let (rec, storage) = RecordingStreamBuilder::new("acoss")
-        .recording_id(recording_id(id))
-        .recording_name(id.to_string())
-        .memory()
-        .map_err(err(id))?;
     let mut groups: Vec<String> = Vec::new();
     for c in &tf.channels {
         if !groups.contains(&c.group) {
@@ -92,12 +83,8 @@ pub fn timeline_rrd(tf: &TimelineFigure) -> Result<Vec<u8>, RrdError> {
             play_looping: false,
         },
     };
-    crate::blueprint::send(&rec, &recording_id(id), &spec).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-    rec.log_static(
-        "description",
-        &TextDocument::from_markdown(tf.figure.description_md.clone()),
-    )
-    .map_err(err(id))?;
+    let r = Recording::open(id, &spec, &tf.figure.description_md)?;
+    let rec = &r.rec;
     for c in &tf.channels {
         let path = format!("series/{}/{}", slug(&c.group), slug(&c.name));
         rec.log_static(
@@ -106,15 +93,14 @@ pub fn timeline_rrd(tf: &TimelineFigure) -> Result<Vec<u8>, RrdError> {
                 .with_names([c.name.clone()])
                 .with_colors([rerun::Color::from_rgb(c.color[0], c.color[1], c.color[2])]),
         )
-        .map_err(err(id))?;
+        .map_err(sdk(id))?;
         let times = TimeColumn::new_duration_secs(TIME_TIMELINE, c.t_s.iter().copied());
         let cols = Scalars::new(c.values.iter().copied())
             .columns_of_unit_batches()
-            .map_err(err(id))?;
-        rec.send_columns(path, [times], cols).map_err(err(id))?;
+            .map_err(sdk(id))?;
+        rec.send_columns(path, [times], cols).map_err(sdk(id))?;
     }
-    rec.flush_blocking().map_err(err(id))?;
-    storage.drain_as_bytes().map_err(err(id))
+    r.finish()
 }
 
 /// `<id>.rrd`, `<id>.png`, `<id>.csv`, `<id>.json`.
