@@ -14,16 +14,20 @@
 //!   Nyquist test.
 //! * [`random`] — seeded normal deviates for the simulations.
 //! * [`printed`] — printed values of the source documents and comparisons with them.
+//! * [`plot`] — what a study plots: named series, quantities and roles (drawn by `acoss-viz`).
 #![forbid(unsafe_code)]
 
 pub mod cases;
 pub mod control;
+pub mod fmt;
 pub mod freq;
 pub mod ident;
 pub mod likelihood;
 pub mod linalg;
 pub mod lti;
 pub mod model;
+pub mod plot;
 pub mod printed;
 pub mod random;
 pub mod section3;
+pub mod studies;

@@ -141,13 +141,7 @@ impl AnalysisOptions {
 }
 
 /// A model together with where it came from.
-#[derive(Debug, Clone)]
-pub struct LoadedModel {
-    /// The validated model.
-    pub model: ModalModel,
-    /// `embedded:<id>` or the file path.
-    pub source: String,
-}
+pub use acoss_analyses::studies::SourcedModel as LoadedModel;
 
 /// Loads an embedded model by id.
 pub fn embedded(id: &str) -> anyhow::Result<LoadedModel> {

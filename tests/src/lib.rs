@@ -50,3 +50,22 @@ pub fn ids(v: &serde_json::Value) -> Vec<u64> {
         .map(|x| x.as_u64().expect("integer"))
         .collect()
 }
+
+/// The scene acoss draws for catalogue entry `id` with the default options (layout, views,
+/// transforms), for tests of the figure description itself.
+pub fn scene_of(id: &str) -> acoss_viz::scene::Scene {
+    let e = acoss::catalog::find(id).unwrap_or_else(|| panic!("no entry {id}"));
+    let mut ctx = acoss::context::Ctx::new(acoss::context::AnalysisOptions::default()).expect("context");
+    ctx.show_progress = false;
+    match e.run(&ctx).unwrap_or_else(|err| panic!("{id}: {err:#}")) {
+        acoss::catalog::Product::Figure(f) => {
+            let meta = acoss_viz::Meta {
+                id: &f.id,
+                title: &f.title,
+                about_md: &f.about_md,
+            };
+            acoss_viz::figure_scene(&meta, &f.figure, &f.json).expect("scene")
+        }
+        acoss::catalog::Product::Table(_) => panic!("{id} is a table"),
+    }
+}

@@ -49,7 +49,7 @@ fn cases_id_table_has_the_specified_columns() {
     }
 }
 
-/// `cases-modes`: one entity per mode animated on the `phase` timeline, stations and the
+/// `cases-modes`: one entity per mode animated on the `phase_deg` timeline, stations and the
 /// base box, a blueprint with a 3-D view per mode; PNG and CSV beside it.
 #[test]
 fn mode_shape_recording_is_animated() {
@@ -68,11 +68,11 @@ fn mode_shape_recording_is_animated() {
     assert_eq!(s.recordings, 1);
     assert!(s.blueprints >= 1 && s.blueprint_activated);
     for k in 1..=8 {
-        let shape = s.entities.get(&format!("/modes/m{k}/shape")).expect("shape entity");
+        let shape = s.entities.get(&format!("/mode_{k}/shape")).expect("shape entity");
         assert!(shape.iter().any(|c| c.contains("LineStrips3D")), "{shape:?}");
-        assert!(s.entities.contains_key(&format!("/modes/m{k}/targets")));
-        assert!(s.entities.contains_key(&format!("/modes/m{k}/stations")));
-        assert!(s.entities.contains_key(&format!("/modes/m{k}/base")));
+        assert!(s.entities.contains_key(&format!("/mode_{k}/targets")));
+        assert!(s.entities.contains_key(&format!("/mode_{k}/stations")));
+        assert!(s.entities.contains_key(&format!("/mode_{k}/base")));
     }
     let views = s.blueprint_entities.keys().filter(|k| k.starts_with("/view/")).count();
     assert!(views >= 9, "{views} blueprint view entities");
@@ -117,7 +117,7 @@ shape = [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 0.0, 0.6]]
         serde_json::from_str(&std::fs::read_to_string(out.join("cases-modes.json")).unwrap()).unwrap();
     assert_eq!(j["headline"]["modes"].as_array().unwrap().len(), 2);
     let s = summarize(&std::fs::read(out.join("cases-modes.rrd")).unwrap()).unwrap();
-    assert!(s.entities.contains_key("/modes/m2/shape") && !s.entities.contains_key("/modes/m3/shape"));
+    assert!(s.entities.contains_key("/mode_2/shape") && !s.entities.contains_key("/mode_3/shape"));
 
     let bad = dir.path().join("bad.toml");
     std::fs::write(
@@ -181,11 +181,7 @@ fn closed_loop_record_and_timeline() {
     assert!(num(&h["saturated_fraction"]) < 0.05);
     assert_eq!(num(&j["comparison"]["paper_speedup"]), 10.0);
     let s = summarize(&std::fs::read(dir.path().join("cases-closed-loop.rrd")).unwrap()).unwrap();
-    let tip: Vec<_> = s
-        .entities
-        .keys()
-        .filter(|k| k.starts_with("/series/tip_displacement"))
-        .collect();
+    let tip: Vec<_> = s.entities.keys().filter(|k| k.contains("/series/tip_")).collect();
     assert_eq!(tip.len(), 2, "{:?}", s.entities.keys().collect::<Vec<_>>());
     for k in tip {
         assert!(

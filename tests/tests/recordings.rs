@@ -1,11 +1,79 @@
 //! Recordings read back with the Rerun SDK's decoder, PNGs decoded, CSVs parsed: what a
 //! reviewer or a script opening the files would find.
 
-use acoss_tests::{acoss, run_json};
-use acoss_viz::readback::summarize;
+use acoss_tests::{acoss, num, run_json};
+use acoss_viz::readback::{TableColumn, points2d, summarize, table, texts};
+use std::path::Path;
+
+/// Parses a CSV written by acoss (fields quoted only when they contain `,"\n`).
+fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let split = |line: &str| -> Vec<String> {
+        let mut out = Vec::new();
+        let mut cur = String::new();
+        let mut quoted = false;
+        let mut chars = line.chars().peekable();
+        while let Some(c) = chars.next() {
+            match (c, quoted) {
+                ('"', true) if chars.peek() == Some(&'"') => {
+                    cur.push('"');
+                    chars.next();
+                }
+                ('"', _) => quoted = !quoted,
+                (',', false) => out.push(std::mem::take(&mut cur)),
+                (c, _) => cur.push(c),
+            }
+        }
+        out.push(cur);
+        out
+    };
+    let mut lines = text.lines();
+    let header = split(lines.next().expect("header"));
+    let rows = lines.map(split).collect();
+    (header, rows)
+}
+
+/// The recording's `/table` equals the CSV: same column names in order, numbers to 1e-6
+/// relative (the recording stores f64, the CSV the shortest round trip, so they are in fact
+/// equal), text identical, gaps where the CSV is empty.
+fn assert_table_matches_csv(dir: &Path, id: &str) {
+    let rrd = std::fs::read(dir.join(format!("{id}.rrd"))).unwrap();
+    let csv = std::fs::read_to_string(dir.join(format!("{id}.csv"))).unwrap();
+    let (header, rows) = parse_csv(&csv);
+    let t = table(&rrd, "/table").unwrap_or_else(|e| panic!("{id}: {e}"));
+    let mut names: Vec<&str> = t.iter().map(|c| c.0.as_str()).collect();
+    let mut sorted_header: Vec<&str> = header.iter().map(String::as_str).collect();
+    names.sort();
+    sorted_header.sort();
+    assert_eq!(names, sorted_header, "{id}: column names");
+    for (name, col) in &t {
+        let k = header.iter().position(|h| h == name).expect("column in the CSV");
+        match col {
+            TableColumn::Num(v) => {
+                assert_eq!(v.len(), rows.len(), "{id}.{name}: rows");
+                for (i, (x, row)) in v.iter().zip(&rows).enumerate() {
+                    let cell = &row[k];
+                    match x {
+                        None => assert!(cell.is_empty(), "{id}.{name}[{i}]: gap vs `{cell}`"),
+                        Some(x) => {
+                            let c: f64 = cell.parse().unwrap_or_else(|_| panic!("{id}.{name}[{i}]: `{cell}`"));
+                            assert!(
+                                (x - c).abs() <= 1e-6 * c.abs().max(1e-300) || x == &c,
+                                "{id}.{name}[{i}]: rrd {x} vs csv {c}"
+                            );
+                        }
+                    }
+                }
+            }
+            TableColumn::Text(v) => {
+                let csv_col: Vec<&str> = rows.iter().map(|r| r[k].as_str()).collect();
+                assert_eq!(v.iter().map(String::as_str).collect::<Vec<_>>(), csv_col, "{id}.{name}");
+            }
+        }
+    }
+}
 
 #[test]
-fn sigma_recording_has_blueprint_and_named_curves() {
+fn sigma_recording_has_blueprint_data_and_named_curves() {
     let dir = tempfile::tempdir().unwrap();
     let j = run_json("fig-3-8", dir.path());
     let bytes = std::fs::read(dir.path().join("fig-3-8.rrd")).unwrap();
@@ -14,14 +82,17 @@ fn sigma_recording_has_blueprint_and_named_curves() {
     assert_eq!(s.blueprints, 1);
     assert!(s.blueprint_activated, "the blueprint must open with the recording");
     for e in [
-        "/description",
-        "/panels/sigma/curves/sigma_1_db",
-        "/panels/sigma/curves/sigma_3_db",
-        "/panels/sigma/curves/sqrt_r_over_u_ts1_db",
-        "/panels/sigma/curves/sqrt_r_over_u_ts2_db",
-        "/panels/sigma/grid/tick_labels",
-        "/panels/sigma/legend/labels",
-        "/panels/sigma/markers/labels",
+        "/about",
+        "/table",
+        "/sigma/data",
+        "/sigma/data/curves/sigma_1_db",
+        "/sigma/data/curves/sigma_3_db",
+        "/sigma/data/curves/sqrt_r_over_u_ts1_db",
+        "/sigma/data/values/sigma_1_db",
+        "/sigma/data/marks/points",
+        "/sigma/axes/ticks",
+        "/sigma/axes/legend/labels",
+        "/sigma/axes/marks/labels",
     ] {
         assert!(
             s.entities.contains_key(e),
@@ -29,16 +100,15 @@ fn sigma_recording_has_blueprint_and_named_curves() {
             s.entities.keys().collect::<Vec<_>>()
         );
     }
-    assert!(s.entities["/description"].iter().any(|c| c.contains("text")));
-    // The blueprint frames the 2-D view (VisualBounds2D) and holds a text view.
     let bp: Vec<String> = s
         .blueprint_entities
         .iter()
         .flat_map(|(k, v)| v.iter().map(move |c| format!("{k} {c}")))
         .collect();
-    assert!(bp.iter().any(|x| x.contains("VisualBounds2D")), "{bp:?}");
-    assert!(bp.iter().any(|x| x.contains("viewport")));
-    // CSV: x column with unit, one column per curve, one row per grid point.
+    for prop in ["VisualBounds2D", "Background", "DataframeQuery", "viewport"] {
+        assert!(bp.iter().any(|x| x.contains(prop)), "blueprint lacks {prop}: {bp:?}");
+    }
+    // The curve is logged in (log₁₀ ω, dB): the first sample is ω = 0.1 rad/s.
     let csv = std::fs::read_to_string(dir.path().join("fig-3-8.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert_eq!(
@@ -47,18 +117,80 @@ fn sigma_recording_has_blueprint_and_named_curves() {
     );
     let n = j["inputs"]["grid"]["n_total_with_mode_frequencies"].as_u64().unwrap() as usize;
     assert_eq!(csv.lines().count(), n + 1);
-    // PNG decodes and is the documented size.
+    let first: Vec<f64> = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let pts = points2d(&bytes, "/sigma/data/values/sigma_1_db").unwrap();
+    assert!((pts[0].0[0] as f64 - first[0].log10()).abs() < 1e-6, "{:?}", pts[0]);
+    assert!(
+        (pts[0].0[1] as f64 - first[1]).abs() < 1e-4 * first[1].abs(),
+        "{:?}",
+        pts[0]
+    );
+    assert!(
+        pts[0].1.as_deref().unwrap_or("").contains("rad/s"),
+        "hover names the unit: {:?}",
+        pts[0].1
+    );
+    // Mode 9's mark says what it is on hover.
+    let marks = points2d(&bytes, "/sigma/data/marks/points").unwrap();
+    assert!(marks.iter().any(|m| {
+        m.1.as_deref()
+            .is_some_and(|h| h.starts_with("mode 9:") && h.contains("ζ"))
+    }));
     let img = image::open(dir.path().join("fig-3-8.png")).unwrap();
-    assert_eq!(img.width(), acoss_viz::PNG_WIDTH);
+    assert!(img.width() >= 1000 && img.height() >= 600);
 }
 
 #[test]
-fn bode_recording_has_two_panels() {
+fn pole_zero_map_is_in_the_s_plane_with_equal_scales() {
     let dir = tempfile::tempdir().unwrap();
-    run_json("fig-2-8b", dir.path());
-    let s = summarize(&std::fs::read(dir.path().join("fig-2-8b.rrd")).unwrap()).unwrap();
-    assert!(s.entities.contains_key("/panels/magnitude/curves/g22_magnitude_db"));
-    assert!(s.entities.contains_key("/panels/phase/curves/g22_phase_deg"));
+    run_json("fig-6-12", dir.path());
+    let bytes = std::fs::read(dir.path().join("fig-6-12.rrd")).unwrap();
+    // Mode 9 of acoss2-advanced: ω = 1.9936 rad/s, ζ = 0.005 → −ζω ± jω√(1−ζ²).
+    let models = acoss::context::embedded("acoss2-advanced").unwrap();
+    let m9 = models.model.mode(9).unwrap();
+    let (w, z) = (m9.omega_rad_per_s, m9.zeta);
+    let (re, im) = (-z * w, w * (1.0 - z * z).sqrt());
+    let poles = points2d(&bytes, "/splane/data/sets/open_loop_poles").unwrap();
+    for sign in [1.0, -1.0] {
+        let hit = poles
+            .iter()
+            .find(|(p, _)| ((p[0] as f64 - re) / re).abs() < 1e-6 && ((p[1] as f64 - sign * im) / im).abs() < 1e-6);
+        let (_, hover) = hit.unwrap_or_else(|| panic!("pole {re} {:+}j not found", sign * im));
+        let h = hover.as_deref().unwrap();
+        assert!(h.contains("mode 9") && h.contains("ζ = 0.005"), "{h}");
+    }
+    // Equal aspect: the data transform scales x and y by the same amount (y flipped).
+    let scene = acoss_tests::scene_of("fig-6-12");
+    let acoss_viz::scene::View::Plot(p) = &scene.views[0] else {
+        panic!("a 2-D view")
+    };
+    assert!((p.map.bx + p.map.by).abs() <= 1e-9 * p.map.bx.abs(), "{:?}", p.map);
+}
+
+#[test]
+fn time_histories_are_on_the_time_timeline() {
+    let dir = tempfile::tempdir().unwrap();
+    run_json("cases-impulse", dir.path());
+    let s = summarize(&std::fs::read(dir.path().join("cases-impulse.rrd")).unwrap()).unwrap();
+    let series: Vec<&String> = s.entities.keys().filter(|k| k.contains("/series/")).collect();
+    assert!(series.iter().any(|k| k.ends_with("/tip_m")), "{series:?}");
+    for k in &series {
+        assert!(
+            s.entities[*k]
+                .iter()
+                .any(|c| c.contains("Scalar") || c.contains("scalars") || c.contains("Series")),
+            "{k}"
+        );
+    }
+    assert!(s.timelines.contains("time"), "{:?}", s.timelines);
+    let scene = acoss_tests::scene_of("cases-impulse");
+    assert_eq!(scene.time.timeline.as_deref(), Some("time"));
 }
 
 #[test]
@@ -69,7 +201,7 @@ fn same_command_gives_same_data() {
     let b = tempfile::tempdir().unwrap();
     run_json("fig-5-2", a.path());
     run_json("fig-5-2", b.path());
-    for ext in ["csv", "json"] {
+    for ext in ["csv", "json", "png"] {
         let x = std::fs::read(a.path().join(format!("fig-5-2.{ext}"))).unwrap();
         let y = std::fs::read(b.path().join(format!("fig-5-2.{ext}"))).unwrap();
         assert!(x == y, "{ext} differs between runs");
@@ -79,15 +211,20 @@ fn same_command_gives_same_data() {
     assert_eq!(sa, sb);
 }
 
+/// Every runnable id: its files exist; a figure's recording carries its CSV as data and
+/// shows only text the viewer's fonts draw; the index lists every item.
 #[test]
-fn reproduce_writes_every_runnable_id() {
+fn reproduce_writes_every_runnable_id_with_its_data() {
     let dir = tempfile::tempdir().unwrap();
     let r = acoss(&["reproduce", "--out", dir.path().to_str().unwrap()]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     let list = acoss(&["list"]);
+    let index = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    let mut figures = 0;
     for line in list.stdout.lines().filter(|l| !l.contains("not possible")) {
         let id = line.split_whitespace().next().unwrap();
         let kind = line.split_whitespace().nth(1).unwrap();
+        assert!(index.contains(&format!("id=\"{id}\"")), "{id} not in index.html");
         let exts: &[&str] = if kind == "figure" {
             &["rrd", "png", "csv", "json"]
         } else {
@@ -96,10 +233,25 @@ fn reproduce_writes_every_runnable_id() {
         for ext in exts {
             assert!(dir.path().join(format!("{id}.{ext}")).exists(), "{id}.{ext} missing");
         }
+        if kind == "figure" {
+            figures += 1;
+            assert_table_matches_csv(dir.path(), id);
+            let bytes = std::fs::read(dir.path().join(format!("{id}.rrd"))).unwrap();
+            for t in texts(&bytes).unwrap() {
+                let bad = acoss_viz::glyphs::undrawable(&t);
+                assert!(bad.is_empty(), "{id}: {bad:?} in `{t}`");
+            }
+            let png = image::open(dir.path().join(format!("{id}.png"))).unwrap();
+            assert!(png.width() > 500, "{id}");
+        }
     }
+    assert!(figures > 50);
     // No temporary files are left behind.
     for e in std::fs::read_dir(dir.path()).unwrap() {
         let name = e.unwrap().file_name().into_string().unwrap();
         assert!(!name.contains(".tmp-"), "leftover {name}");
     }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fig-3-9.json")).unwrap()).unwrap();
+    assert!(num(&j["headline"]["sigma1_max_db"]) < 0.0);
 }

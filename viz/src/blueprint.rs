@@ -8,8 +8,8 @@
 //! command writes the same blueprint.
 
 use rerun::blueprint::components::{
-    ColumnShare, ContainerKind, GridColumns, IncludedContent, PanelState, QueryExpression, RootContainer, RowShare,
-    ViewClass,
+    ActiveTab, ColumnShare, ContainerKind, GridColumns, IncludedContent, PanelState, QueryExpression, RootContainer,
+    RowShare, ViewClass,
 };
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
@@ -30,6 +30,8 @@ pub enum ViewKind {
     TextDocument,
     /// Time series plot.
     TimeSeries,
+    /// Table of the data.
+    Dataframe,
 }
 
 impl ViewKind {
@@ -39,6 +41,7 @@ impl ViewKind {
             ViewKind::Spatial3D => "3D",
             ViewKind::TextDocument => "TextDocument",
             ViewKind::TimeSeries => "TimeSeries",
+            ViewKind::Dataframe => "Dataframe",
         }
     }
 }
@@ -99,6 +102,8 @@ pub enum Node {
         row_shares: Vec<f32>,
         /// Grid columns.
         grid_columns: Option<u32>,
+        /// Active child of a tabs container.
+        active: Option<usize>,
     },
 }
 
@@ -111,6 +116,7 @@ impl Node {
             col_shares: shares,
             row_shares: vec![],
             grid_columns: None,
+            active: None,
         }
     }
     /// Vertical container with row shares.
@@ -121,6 +127,7 @@ impl Node {
             col_shares: vec![],
             row_shares: shares,
             grid_columns: None,
+            active: None,
         }
     }
     /// Grid container.
@@ -131,9 +138,10 @@ impl Node {
             col_shares: vec![],
             row_shares: vec![],
             grid_columns: Some(columns),
+            active: None,
         }
     }
-    /// Tabs container.
+    /// Tabs container showing the first tab.
     pub fn tabs(children: Vec<Node>) -> Self {
         Node::Container {
             kind: ContainerKind::Tabs,
@@ -141,6 +149,7 @@ impl Node {
             col_shares: vec![],
             row_shares: vec![],
             grid_columns: None,
+            active: Some(0),
         }
     }
 }
@@ -154,6 +163,8 @@ pub struct TimePanel {
     pub timeline: Option<String>,
     /// Start playing (with loop) when opened.
     pub play_looping: bool,
+    /// Open at the latest time (the last frame of an animation).
+    pub follow_latest: bool,
 }
 
 /// A whole blueprint.
@@ -227,6 +238,7 @@ impl Writer<'_> {
                 col_shares,
                 row_shares,
                 grid_columns,
+                active,
             } => {
                 let mut child_paths = Vec::new();
                 for c in children {
@@ -243,6 +255,9 @@ impl Writer<'_> {
                 }
                 if let Some(g) = grid_columns {
                     arch = arch.with_grid_columns(GridColumns((*g).into()));
+                }
+                if let Some(a) = active.and_then(|k| child_paths.get(k)) {
+                    arch = arch.with_active_tab(ActiveTab(a.as_str().into()));
                 }
                 let path = format!("container/{id}");
                 self.rec.log(path.clone(), &arch)?;
@@ -308,6 +323,9 @@ fn send_inner(
     });
     if let Some(t) = &spec.time_panel.timeline {
         tp = tp.with_timeline(rerun::blueprint::components::TimelineName(t.as_str().into()));
+    }
+    if spec.time_panel.follow_latest && !spec.time_panel.play_looping {
+        tp = tp.with_play_state(rerun::blueprint::components::PlayState::Following);
     }
     if spec.time_panel.play_looping {
         tp = tp

@@ -1,34 +1,45 @@
 //! # acoss-viz
 //!
-//! Turns acoss analysis results into reviewable files: Rerun recordings (`.rrd`) that
-//! carry their own blueprint, PNG figures of the same data, the CSV of what is plotted and
-//! the JSON record beside it. No numerics beyond formatting happen here.
+//! Turns what a study plots ([`acoss_analyses::plot::FigureData`]) into reviewable files:
+//! a Rerun recording (`.rrd`) that carries its own blueprint, its data in real units and
+//! the plotted table, a PNG of the same figure, the CSV of what is plotted and the JSON
+//! record beside it. No numerics beyond layout and formatting happen here.
+//!
+//! The path of a figure: [`build::scene`] lays the plot data out into a [`scene::Scene`]
+//! (views, styled items, placed labels, the data table, the text panel); [`rrd`] and
+//! [`png`] translate that one description, so the two always agree; [`table`] writes the
+//! CSV that [`rrd`] also logs. [`index`] writes the static HTML index of a directory of
+//! recordings.
 #![forbid(unsafe_code)]
 
+pub mod about;
+pub mod axis;
 pub mod blueprint;
-pub mod csv;
-pub mod figure;
+pub mod build;
 pub mod files;
-pub mod freq;
-pub mod plane;
+pub mod glyphs;
+pub mod index;
+pub mod place;
 pub mod png;
 pub mod readback;
 pub mod rrd;
-pub mod structure;
-pub mod surface;
-pub mod timeline;
+pub mod scene;
+pub mod style;
+pub mod table;
+pub mod text;
 
+use acoss_analyses::plot::FigureData;
 use std::path::Path;
 
-pub use figure::{Axis, Dash, Figure, Marker, Panel, Scale, Series, Style};
+pub use build::Meta;
 pub use files::{Outputs, write_atomic};
 
 /// Errors while producing files.
 #[derive(Debug, thiserror::Error)]
 pub enum VizError {
     /// The figure is malformed (a caller bug).
-    #[error("{0}")]
-    Figure(String),
+    #[error("figure {0}: {1}")]
+    Figure(String, String),
     /// Recording failed.
     #[error(transparent)]
     Rrd(#[from] rrd::RrdError),
@@ -40,23 +51,33 @@ pub enum VizError {
     Json(String, String),
 }
 
-/// Pixel width of PNG figures.
-pub const PNG_WIDTH: u32 = 1400;
-/// Pixel height of one PNG panel.
-pub const PNG_PANEL_HEIGHT: u32 = 620;
+/// The scene of a figure (exposed for tests and tools).
+pub fn figure_scene(meta: &Meta, fig: &FigureData, record: &serde_json::Value) -> Result<scene::Scene, VizError> {
+    build::scene(meta, fig, record).map_err(|e| VizError::Figure(meta.id.to_string(), e))
+}
 
-/// Prepares the four files of a figure, `<id>.rrd`, `<id>.png`, `<id>.csv` and
-/// `<id>.json`, in memory (nothing is written until [`Outputs::commit`]).
-pub fn figure_outputs(dir: &Path, fig: &Figure, json: &serde_json::Value) -> Result<Outputs, VizError> {
-    fig.validate().map_err(VizError::Figure)?;
+/// Prepares the files of a figure in memory — `<id>.rrd`, `<id>.png`, `<id>.csv` (plus
+/// `<id>-<suffix>.csv` for further plotted tables, e.g. the slices of a surface) and
+/// `<id>.json` — nothing is written until [`Outputs::commit`].
+pub fn figure_outputs(
+    dir: &Path,
+    meta: &Meta,
+    fig: &FigureData,
+    record: &serde_json::Value,
+) -> Result<Outputs, VizError> {
+    let scene = figure_scene(meta, fig, record)?;
+    let (_, extras) = table::figure_tables(fig);
     let mut out = Outputs::new();
-    out.add(dir.join(format!("{}.rrd", fig.id)), rrd::figure_rrd(fig)?);
-    out.add(
-        dir.join(format!("{}.png", fig.id)),
-        png::figure_png(fig, PNG_WIDTH, PNG_PANEL_HEIGHT)?,
-    );
-    out.add(dir.join(format!("{}.csv", fig.id)), csv::figure_csv(fig).into_bytes());
-    out.add(dir.join(format!("{}.json", fig.id)), json_bytes(&fig.id, json)?);
+    out.add(dir.join(format!("{}.rrd", meta.id)), rrd::scene_rrd(&scene)?);
+    out.add(dir.join(format!("{}.png", meta.id)), png::scene_png(&scene)?);
+    out.add(dir.join(format!("{}.csv", meta.id)), scene.table.csv().into_bytes());
+    for e in &extras {
+        out.add(
+            dir.join(format!("{}-{}.csv", meta.id, e.suffix)),
+            e.table.csv().into_bytes(),
+        );
+    }
+    out.add(dir.join(format!("{}.json", meta.id)), json_bytes(meta.id, record)?);
     Ok(out)
 }
 

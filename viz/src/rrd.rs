@@ -1,27 +1,37 @@
-//! Rerun recordings (`.rrd`) of figures, with an embedded blueprint that opens straight
-//! onto the figure.
+//! The recording of a [`Scene`]: entities in the data's units, a blueprint that opens
+//! onto the figure, the text panel and the data table.
 //!
-//! # Layout choice
-//! Rerun 0.36's TimeSeriesView has no logarithmic axis and no x-from-data, so a Bode-like
-//! plot is drawn in a Spatial2DView instead: each panel is a plot frame in its own
-//! coordinates (x: $\log_{10}\omega$ mapped to [0, 1000], y: the quantity mapped to
-//! [0, 500], y down as in every 2-D view), with a white background, a decade grid, tick
-//! labels in rad/s and dB, a legend and labelled mode peaks. The view fits the frame on
-//! opening, so frequency and magnitude can be read without touching anything; zoom and
-//! pan still work. All data is logged static (no timeline), and the time, blueprint and
-//! selection panels start collapsed.
+//! # Entities of a 2-D view `S`
+//! * `/S/data` — a transform from data to frame coordinates; below it everything in the
+//!   data's own units: `curves/<csv>` (line strips), `values/<csv>` (one hoverable point
+//!   per sample: `σ₁(G): frequency ω = 1.99 rad/s, …`), `sets/<csv>` (poles, zeros),
+//!   `marks/points`, `grid/*`, `guides/*`, `bands/*` (translucent fills), `field` (a
+//!   heat map as a `DepthImage` of the values with a colour map).
+//! * `/S/axes` — frame box, tick labels, titles, legend, label placements, colour bar.
 //!
-//! The recording is encoded in memory and returned as bytes, so the caller writes it
-//! atomically.
+//! A time history is a time-series view of `/S/series/<csv>` scalars on the `time`
+//! (seconds) or a sequence timeline instead. 3-D views log their items under `/S`.
+//! `/about` holds the text panel, `/table` the CSV's columns on the `row` timeline.
+//!
+//! Rerun 0.36's time-series view has no logarithmic axis and no x-from-data, so a Bode plot
+//! is a 2-D view whose x coordinate is log₁₀ ω (the axis title says so). The viewer draws
+//! 2-D views with y down: the data transform flips y, so the logged values are the data's.
 
 use crate::blueprint::{BlueprintSpec, Node, TimePanel, ViewKind, ViewSpec};
-use crate::figure::{Dash, Figure, Panel, Scale, Series};
-use rerun::{Color, Image, LineStrips2D, Points2D, Radius, RecordingStreamBuilder, TextDocument, Transform3D};
-
-/// Plot-frame width in scene units.
-pub const FRAME_W: f32 = 1000.0;
-/// Plot-frame height in scene units.
-pub const FRAME_H: f32 = 500.0;
+use crate::scene::{DataItem, FrameItem, Item3D, Plot2D, Scene, Space3D, View};
+use crate::style::{LABEL_TEXT, PAPER, Rgba};
+use crate::table::{ColumnData, DataTable};
+use rerun::blueprint::components::BackgroundKind;
+use rerun::external::arrow;
+use rerun::external::re_sdk_types::blueprint::archetypes::{
+    Background, DataframeQuery, EyeControls3D, PlotBackground, ScalarAxis, TimeAxis,
+};
+use rerun::external::re_sdk_types::blueprint::datatypes::{ComponentColumnSelector, SelectedColumns};
+use rerun::{
+    AnyValues, Boxes3D, Color, DepthImage, Image, LineStrips2D, LineStrips3D, Mesh3D, Points2D, Points3D, Radius,
+    RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn, Transform3D,
+};
+use std::sync::Arc;
 
 /// Errors while building a recording.
 #[derive(Debug, thiserror::Error)]
@@ -31,464 +41,21 @@ pub enum RrdError {
     Sdk(String, String),
 }
 
-/// Maps an SDK error of recording `id` to [`RrdError::Sdk`].
-pub(crate) fn sdk<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
+fn sdk<E: std::fmt::Display>(id: &str) -> impl Fn(E) -> RrdError + '_ {
     move |e| RrdError::Sdk(id.to_string(), e.to_string())
 }
 
-/// An in-memory recording whose blueprint and text panel are already logged.
-pub(crate) struct Recording<'a> {
-    /// The stream to log into.
-    pub rec: rerun::RecordingStream,
-    storage: rerun::sink::MemorySinkStorage,
-    id: &'a str,
-}
+/// The entity of the data table and its timeline.
+pub const TABLE_ENTITY: &str = "table";
+/// Timeline of the data table's rows.
+pub const ROW_TIMELINE: &str = "row";
 
-impl<'a> Recording<'a> {
-    /// Opens recording `id` (deterministic ids), sends `spec` as its active and default
-    /// blueprint and logs `description_md` at `/description`.
-    pub(crate) fn open(id: &'a str, spec: &BlueprintSpec, description_md: &str) -> Result<Self, RrdError> {
-        let (rec, storage) = RecordingStreamBuilder::new("acoss")
-            .recording_id(recording_id(id))
-            .recording_name(id.to_string())
-            .memory()
-            .map_err(sdk(id))?;
-        crate::blueprint::send(&rec, &recording_id(id), spec).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
-        rec.log_static("description", &TextDocument::from_markdown(description_md.to_string()))
-            .map_err(sdk(id))?;
-        Ok(Recording { rec, storage, id })
-    }
-
-    /// Flushes and returns the `.rrd` bytes.
-    pub(crate) fn finish(self) -> Result<Vec<u8>, RrdError> {
-        self.rec.flush_blocking().map_err(sdk(self.id))?;
-        self.storage.drain_as_bytes().map_err(sdk(self.id))
-    }
-}
-
-/// Text ink on the white plot background.
-const INK: [u8; 3] = [30, 30, 30];
-const GRID_MAJOR: [u8; 3] = [190, 190, 190];
-const GRID_MINOR: [u8; 3] = [228, 228, 228];
-/// Label boxes: Rerun draws a label on a box of the point's colour with contrasting text.
-const LABEL: [u8; 3] = [250, 250, 250];
-
-/// Maps data coordinates of a panel to plot-frame coordinates.
-#[derive(Debug, Clone, Copy)]
-pub struct FrameMap {
-    x_scale: Scale,
-    x_range: (f64, f64),
-    y_range: (f64, f64),
-}
-
-impl FrameMap {
-    /// The map of one panel of a figure.
-    pub fn for_panel(fig: &Figure, panel: &Panel) -> Self {
-        Self::new(fig, panel)
-    }
-
-    fn new(fig: &Figure, panel: &Panel) -> Self {
-        FrameMap {
-            x_scale: fig.x_axis.scale,
-            x_range: fig.x_axis.range,
-            y_range: panel.y_axis.range,
-        }
-    }
-
-    /// Frame x of a data x.
-    pub fn x(&self, x: f64) -> f32 {
-        let (a, b) = self.x_range;
-        let t = match self.x_scale {
-            Scale::Log10 => (x.log10() - a.log10()) / (b.log10() - a.log10()),
-            Scale::Linear => (x - a) / (b - a),
-        };
-        (t * FRAME_W as f64) as f32
-    }
-
-    /// Frame y of a data y (y down).
-    pub fn y(&self, y: f64) -> f32 {
-        let (a, b) = self.y_range;
-        ((b - y) / (b - a) * FRAME_H as f64) as f32
-    }
-}
-
-/// Splits a polyline (frame coordinates) into dash pieces of the given on/off lengths.
-pub fn dash_polyline(points: &[[f32; 2]], on: f32, off: f32) -> Vec<Vec<[f32; 2]>> {
-    let mut out = Vec::new();
-    let mut cur: Vec<[f32; 2]> = Vec::new();
-    let mut drawing = true;
-    let mut left = on;
-    for w in points.windows(2) {
-        let (mut p, q) = (w[0], w[1]);
-        let mut seg = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
-        if drawing && cur.is_empty() {
-            cur.push(p);
-        }
-        while seg > left {
-            let t = left / seg;
-            let m = [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t];
-            if drawing {
-                cur.push(m);
-                out.push(std::mem::take(&mut cur));
-            } else {
-                cur = vec![m];
-            }
-            drawing = !drawing;
-            seg -= left;
-            left = if drawing { on } else { off };
-            p = m;
-        }
-        left -= seg;
-        if drawing {
-            cur.push(q);
-        }
-    }
-    if drawing && cur.len() > 1 {
-        out.push(cur);
-    }
-    out
-}
-
-/// Splits a series into continuous polylines in frame coordinates, breaking at NaN and
-/// clipping to the panel's y range (values beyond are clamped at the border).
-fn series_polylines(map: &FrameMap, x: &[f64], y: &[f64]) -> Vec<Vec<[f32; 2]>> {
-    let (ya, yb) = map.y_range;
-    let (xa, xb) = map.x_range;
-    let mut out = Vec::new();
-    let mut cur = Vec::new();
-    for (&xi, &yi) in x.iter().zip(y) {
-        if !(xi.is_finite() && yi.is_finite()) || xi < xa || xi > xb {
-            if cur.len() > 1 {
-                out.push(std::mem::take(&mut cur));
-            }
-            cur.clear();
-            continue;
-        }
-        cur.push([map.x(xi), map.y(yi.clamp(ya, yb))]);
-    }
-    if cur.len() > 1 {
-        out.push(cur);
-    }
-    out
-}
-
-fn dash_lengths(d: Dash) -> Option<(f32, f32)> {
-    match d {
-        Dash::Solid => None,
-        Dash::Dashed => Some((14.0, 8.0)),
-        Dash::Dotted => Some((3.0, 5.0)),
-        Dash::DashDot => Some((24.0, 7.0)),
-    }
-}
-
-fn styled_strips(s: &Series, polylines: Vec<Vec<[f32; 2]>>) -> Vec<Vec<[f32; 2]>> {
-    match dash_lengths(s.style.dash) {
-        None => polylines,
-        Some((on, off)) => polylines.iter().flat_map(|p| dash_polyline(p, on, off)).collect(),
-    }
-}
-
-fn color(c: [u8; 3]) -> Color {
-    Color::from_rgb(c[0], c[1], c[2])
-}
-
-/// Tick values of a log axis: decades, with the 2..9 minor lines.
-fn log_ticks(range: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
-    let (a, b) = (range.0.log10().floor() as i32, range.1.log10().ceil() as i32);
-    let mut major = Vec::new();
-    let mut minor = Vec::new();
-    for e in a..=b {
-        let d = 10f64.powi(e);
-        if d >= range.0 * (1.0 - 1e-9) && d <= range.1 * (1.0 + 1e-9) {
-            major.push(d);
-        }
-        for k in 2..10 {
-            let v = k as f64 * d;
-            if v > range.0 && v < range.1 {
-                minor.push(v);
-            }
-        }
-    }
-    (major, minor)
-}
-
-/// A linear tick label with as many decimals as the step needs (no `1.4000000000000001`).
-pub fn linear_tick_label(v: f64, step: f64) -> String {
-    let decimals = if step > 0.0 && step < 1.0 {
-        (-step.log10()).ceil().max(0.0) as usize + 1
-    } else {
-        0
-    };
-    let s = format!("{v:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" { "0".into() } else { s }
-}
-
-fn linear_ticks(range: (f64, f64), step: f64) -> Vec<f64> {
-    let first = (range.0 / step).ceil() as i64;
-    let last = (range.1 / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
-}
-
-fn log_panel(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel) -> Result<(), RrdError> {
-    log_panel_at(rec, fig, panel, &format!("panels/{}", panel.name))
-}
-
-/// Logs one panel of `fig` (frame, grid, ticks, curves, legend, markers) below `base`; the
-/// 2-D view showing it should use [`panel_bounds`].
-pub fn log_panel_at(rec: &rerun::RecordingStream, fig: &Figure, panel: &Panel, base: &str) -> Result<(), RrdError> {
-    let id = fig.id.as_str();
-    let base = base.to_string();
-    let map = FrameMap::new(fig, panel);
-    let (w, h) = (FRAME_W, FRAME_H);
-
-    // White background over the whole visible region: a 4×4 white image scaled into place.
-    let (bx0, bx1, by0, by1) = panel_bounds(panel);
-    let bg = Image::from_rgb24(vec![255u8; 4 * 4 * 3], [4, 4]).with_draw_order(-100.0);
-    let place = Transform3D::from_translation([bx0 as f32, by0 as f32, 0.0]).with_scale([
-        (bx1 - bx0) as f32 / 4.0,
-        (by1 - by0) as f32 / 4.0,
-        1.0,
-    ]);
-    rec.log_static(format!("{base}/background"), &[&bg as &dyn rerun::AsComponents, &place])
-        .map_err(sdk(id))?;
-
-    // Grid.
-    let mut major_lines = Vec::new();
-    let mut minor_lines = Vec::new();
-    let mut tick_pos = Vec::new();
-    let mut tick_lbl = Vec::new();
-    match fig.x_axis.scale {
-        Scale::Log10 => {
-            let (major, minor) = log_ticks(fig.x_axis.range);
-            for v in major {
-                let x = map.x(v);
-                major_lines.push(vec![[x, 0.0], [x, h]]);
-                tick_pos.push([x, h + 16.0]);
-                tick_lbl.push(crate::png::format_tick(v));
-            }
-            for v in minor {
-                let x = map.x(v);
-                minor_lines.push(vec![[x, 0.0], [x, h]]);
-            }
-        }
-        Scale::Linear => {
-            let step = fig
-                .x_axis
-                .tick_step
-                .unwrap_or((fig.x_axis.range.1 - fig.x_axis.range.0) / 10.0);
-            for v in linear_ticks(fig.x_axis.range, step) {
-                let x = map.x(v);
-                major_lines.push(vec![[x, 0.0], [x, h]]);
-                tick_pos.push([x, h + 16.0]);
-                tick_lbl.push(linear_tick_label(v, step));
-            }
-        }
-    }
-    let ystep = panel
-        .y_axis
-        .tick_step
-        .unwrap_or((panel.y_axis.range.1 - panel.y_axis.range.0) / 10.0);
-    for v in linear_ticks(panel.y_axis.range, ystep) {
-        let y = map.y(v);
-        major_lines.push(vec![[0.0, y], [w, y]]);
-        tick_pos.push([-34.0, y]);
-        tick_lbl.push(linear_tick_label(v, ystep));
-    }
-    rec.log_static(
-        format!("{base}/grid/minor"),
-        &LineStrips2D::new(minor_lines)
-            .with_colors([color(GRID_MINOR)])
-            .with_radii([Radius::new_ui_points(0.5)])
-            .with_draw_order(-50.0),
-    )
-    .map_err(sdk(id))?;
-    rec.log_static(
-        format!("{base}/grid/major"),
-        &LineStrips2D::new(major_lines)
-            .with_colors([color(GRID_MAJOR)])
-            .with_radii([Radius::new_ui_points(0.6)])
-            .with_draw_order(-40.0),
-    )
-    .map_err(sdk(id))?;
-    rec.log_static(
-        format!("{base}/grid/frame"),
-        &LineStrips2D::new([vec![[0.0, 0.0], [w, 0.0], [w, h], [0.0, h], [0.0, 0.0]]])
-            .with_colors([color(INK)])
-            .with_radii([Radius::new_ui_points(1.0)])
-            .with_draw_order(-30.0),
-    )
-    .map_err(sdk(id))?;
-    rec.log_static(
-        format!("{base}/grid/tick_labels"),
-        &Points2D::new(tick_pos)
-            .with_labels(tick_lbl)
-            .with_show_labels(true)
-            .with_radii([Radius::new_ui_points(0.0)])
-            .with_colors([color(LABEL)])
-            .with_draw_order(40.0),
-    )
-    .map_err(sdk(id))?;
-    rec.log_static(
-        format!("{base}/grid/axis_titles"),
-        &Points2D::new([[w / 2.0, h + 44.0], [-34.0, -22.0], [w / 2.0, -26.0]])
-            .with_labels([fig.x_axis.title(), panel.y_axis.title(), panel.title.clone()])
-            .with_show_labels(true)
-            .with_radii([Radius::new_ui_points(0.0)])
-            .with_colors([color(LABEL)])
-            .with_draw_order(40.0),
-    )
-    .map_err(sdk(id))?;
-
-    // Curves.
-    for s in &panel.series {
-        let strips = styled_strips(s, series_polylines(&map, &fig.x, &s.y));
-        rec.log_static(
-            format!("{base}/curves/{}", s.csv_name),
-            &LineStrips2D::new(strips)
-                .with_colors([color(s.style.color)])
-                .with_radii([Radius::new_ui_points(s.style.width * 0.55)])
-                .with_draw_order(10.0),
-        )
-        .map_err(sdk(id))?;
-    }
-
-    // Legend below the frame, two entries per row: a line sample with its label under it.
-    let mut legend_lines = Vec::new();
-    let mut legend_colors = Vec::new();
-    let mut legend_pos = Vec::new();
-    let mut legend_lbl = Vec::new();
-    for (k, s) in panel.series.iter().enumerate() {
-        let (cx, y) = legend_slot(k);
-        let sample = vec![[cx - 70.0, y], [cx + 70.0, y]];
-        let pieces = match dash_lengths(s.style.dash) {
-            None => vec![sample],
-            Some((on, off)) => dash_polyline(&sample, on * 0.7, off * 0.7),
-        };
-        for p in pieces {
-            legend_lines.push(p);
-            legend_colors.push(color(s.style.color));
-        }
-        legend_pos.push([cx, y + 5.0]);
-        legend_lbl.push(s.name.clone());
-    }
-    if !panel.series.is_empty() {
-        rec.log_static(
-            format!("{base}/legend/samples"),
-            &LineStrips2D::new(legend_lines)
-                .with_colors(legend_colors)
-                .with_radii([Radius::new_ui_points(1.4)])
-                .with_draw_order(31.0),
-        )
-        .map_err(sdk(id))?;
-        rec.log_static(
-            format!("{base}/legend/labels"),
-            &Points2D::new(legend_pos)
-                .with_labels(legend_lbl)
-                .with_show_labels(true)
-                .with_radii([Radius::new_ui_points(0.0)])
-                .with_colors([color(LABEL)])
-                .with_draw_order(32.0),
-        )
-        .map_err(sdk(id))?;
-    }
-
-    // Markers (mode numbers at their peaks).
-    let visible: Vec<_> = panel
-        .markers
-        .iter()
-        .filter(|m| {
-            m.x >= fig.x_axis.range.0
-                && m.x <= fig.x_axis.range.1
-                && m.y >= panel.y_axis.range.0
-                && m.y <= panel.y_axis.range.1
-        })
-        .collect();
-    if !visible.is_empty() {
-        rec.log_static(
-            format!("{base}/markers/points"),
-            &Points2D::new(visible.iter().map(|m| [map.x(m.x), map.y(m.y)]))
-                .with_radii([Radius::new_ui_points(2.0)])
-                .with_colors([color(INK)])
-                .with_draw_order(20.0),
-        )
-        .map_err(sdk(id))?;
-        rec.log_static(
-            format!("{base}/markers/labels"),
-            &Points2D::new(visible.iter().map(|m| [map.x(m.x), map.y(m.y) - 22.0]))
-                .with_labels(visible.iter().map(|m| m.label.clone()))
-                .with_show_labels(true)
-                .with_radii([Radius::new_ui_points(0.0)])
-                .with_colors([color(LABEL)])
-                .with_draw_order(21.0),
-        )
-        .map_err(sdk(id))?;
-    }
-    Ok(())
-}
-
-/// Centre and height of the k-th legend entry (two per row below the frame).
-pub fn legend_slot(k: usize) -> (f32, f32) {
-    let col = (k % 2) as f32;
-    let row = (k / 2) as f32;
-    (FRAME_W * (0.25 + 0.5 * col), FRAME_H + 84.0 + 56.0 * row)
-}
-
-/// Visible region of a panel's 2-D view: the frame plus room for tick labels, titles
-/// and the legend rows below.
-pub fn panel_bounds(panel: &Panel) -> (f64, f64, f64, f64) {
-    let rows = panel.series.len().div_ceil(2) as f64;
-    (
-        -120.0,
-        FRAME_W as f64 + 30.0,
-        -50.0,
-        FRAME_H as f64 + 84.0 + 56.0 * rows + 10.0,
-    )
-}
-
-/// The blueprint of a figure: its panels stacked on the left (each framed by
-/// [`panel_bounds`]), the text panel on the right, side panels collapsed.
-pub fn figure_blueprint(fig: &Figure) -> BlueprintSpec {
-    let views: Vec<Node> = fig
-        .panels
-        .iter()
-        .map(|p| {
-            let (x0, x1, y0, y1) = panel_bounds(p);
-            Node::View(
-                ViewSpec::new(ViewKind::Spatial2D, p.title.clone(), format!("/panels/{}", p.name))
-                    .with_bounds_2d(x0, x1, y0, y1),
-            )
-        })
-        .collect();
-    let n = views.len();
-    let left = if n == 1 {
-        views.into_iter().next().expect("one view")
-    } else {
-        Node::vertical(views, vec![1.0; n])
-    };
-    let text = description_view();
-    BlueprintSpec {
-        root: Node::horizontal(vec![left, text], vec![3.0, 1.0]),
-        time_panel: TimePanel::default(),
-    }
-}
-
-/// The text panel that every figure's blueprint carries beside its plots.
-pub fn description_view() -> Node {
-    Node::View(ViewSpec::new(
-        ViewKind::TextDocument,
-        "About this figure",
-        "/description",
-    ))
+fn color(c: Rgba) -> Color {
+    Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
 }
 
 /// A deterministic recording id derived from the figure id (same command, same ids).
 pub fn recording_id(id: &str) -> String {
-    // FNV-1a 64-bit, formatted as a UUID-like string.
     let mut h: u64 = 0xcbf29ce484222325;
     for b in id.bytes() {
         h ^= b as u64;
@@ -497,43 +64,466 @@ pub fn recording_id(id: &str) -> String {
     format!("acoss-{id}-{h:016x}")
 }
 
-/// Encodes the figure as an `.rrd` (recording plus blueprint) in memory.
-pub fn figure_rrd(fig: &Figure) -> Result<Vec<u8>, RrdError> {
-    let r = Recording::open(&fig.id, &figure_blueprint(fig), &fig.description_md)?;
-    for p in &fig.panels {
-        log_panel(&r.rec, fig, p)?;
-    }
-    r.finish()
+fn white_background() -> Background {
+    Background::new(BackgroundKind::SolidColor).with_color(Color::from_rgb(PAPER[0], PAPER[1], PAPER[2]))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn dashes_cover_the_line_with_gaps() {
-        let line = [[0.0f32, 0.0], [100.0, 0.0]];
-        let d = dash_polyline(&line, 10.0, 5.0);
-        // 100 units with period 15: 7 dashes (the 7th starts at 90 and ends at 100).
-        assert_eq!(d.len(), 7);
-        assert!((d[0][1][0] - 10.0).abs() < 1e-4);
-        assert!((d[1][0][0] - 15.0).abs() < 1e-4);
-        let on: f32 = d.iter().map(|s| s.last().unwrap()[0] - s[0][0]).sum();
-        assert!((on - 70.0).abs() < 1e-3, "{on}");
+fn view_node(v: &View) -> Node {
+    match v {
+        View::Plot(p) => match &p.series {
+            Some(s) => {
+                // The panel's own time span (a zoom shows two cycles, not the whole run).
+                let tick = |t: f64| {
+                    let v = if s.seconds { (t * 1e9).round() } else { t.round() };
+                    rerun::datatypes::TimeRangeBoundary::Absolute(rerun::datatypes::TimeInt(v as i64))
+                };
+                let axis = TimeAxis::new().with_view_range(rerun::blueprint::components::TimeRange(
+                    rerun::datatypes::TimeRange {
+                        start: tick(s.t_range.0),
+                        end: tick(s.t_range.1),
+                    },
+                ));
+                let bg = PlotBackground::new()
+                    .with_color(Color::from_rgb(PAPER[0], PAPER[1], PAPER[2]))
+                    .with_show_grid(true);
+                let y = ScalarAxis::new().with_range(rerun::components::Range1D::new(s.y_range.0, s.y_range.1));
+                Node::View(
+                    ViewSpec::new(ViewKind::TimeSeries, p.title.clone(), format!("/{}/series", p.slug))
+                        .with_property("TimeAxis", &axis)
+                        .with_property("ScalarAxis", &y)
+                        .with_property("PlotBackground", &bg),
+                )
+            }
+            None => {
+                let b = p.bounds;
+                Node::View(
+                    ViewSpec::new(ViewKind::Spatial2D, p.title.clone(), format!("/{}", p.slug))
+                        .with_bounds_2d(b.x0 as f64, b.x1 as f64, b.y0 as f64, b.y1 as f64)
+                        .with_property("Background", &white_background()),
+                )
+            }
+        },
+        View::Space(s) => {
+            let eye = EyeControls3D::new()
+                .with_position(s.eye.position)
+                .with_look_target(s.eye.target)
+                .with_eye_up(s.eye.up);
+            Node::View(
+                ViewSpec::new(ViewKind::Spatial3D, s.title.clone(), format!("/{}", s.slug))
+                    .with_property("EyeControls3D", &eye),
+            )
+        }
     }
+}
 
-    #[test]
-    fn linear_tick_labels_are_clean() {
-        assert_eq!(linear_tick_label(1.4000000000000001, 0.2), "1.4");
-        assert_eq!(linear_tick_label(-120.0, 20.0), "-120");
-        assert_eq!(linear_tick_label(0.05, 0.05), "0.05");
-        assert_eq!(linear_tick_label(-0.0000000001, 0.5), "0");
+/// The blueprint: the figure's rows on the left, the About and Data tabs on the right.
+pub fn blueprint(scene: &Scene) -> BlueprintSpec {
+    let rows: Vec<Node> = scene
+        .rows
+        .iter()
+        .map(|r| {
+            let views: Vec<Node> = r.views.iter().map(|&k| view_node(&scene.views[k])).collect();
+            if views.len() == 1 {
+                views.into_iter().next().expect("one view")
+            } else {
+                let n = views.len();
+                Node::horizontal(views, vec![1.0; n])
+            }
+        })
+        .collect();
+    let shares: Vec<f32> = scene.rows.iter().map(|r| r.share).collect();
+    let figure = if rows.len() == 1 {
+        rows.into_iter().next().expect("one row")
+    } else {
+        Node::vertical(rows, shares)
+    };
+    // The Data tab shows the table's columns in the CSV's order (the store sorts them).
+    let select = SelectedColumns {
+        time_columns: vec![ROW_TIMELINE.into()],
+        component_columns: scene
+            .table
+            .columns
+            .iter()
+            .map(|c| ComponentColumnSelector {
+                entity_path: format!("/{TABLE_ENTITY}").into(),
+                component: c.name.clone().into(),
+            })
+            .collect(),
+    };
+    let query = DataframeQuery::new()
+        .with_timeline(ROW_TIMELINE)
+        .with_select(rerun::blueprint::components::SelectedColumns(select));
+    let side = Node::tabs(vec![
+        Node::View(ViewSpec::new(ViewKind::TextDocument, "About", "/about")),
+        Node::View(
+            ViewSpec::new(ViewKind::Dataframe, "Data", format!("/{TABLE_ENTITY}"))
+                .with_property("DataframeQuery", &query),
+        ),
+    ]);
+    let s = scene.text_share;
+    BlueprintSpec {
+        root: Node::horizontal(vec![figure, side], vec![1.0 - s, s]),
+        time_panel: TimePanel {
+            expanded: scene.time.expanded,
+            timeline: scene.time.timeline.clone().or_else(|| Some(ROW_TIMELINE.into())),
+            play_looping: scene.time.play,
+            follow_latest: scene.time.follow,
+        },
     }
+}
 
-    #[test]
-    fn log_ticks_are_decades() {
-        let (major, minor) = log_ticks((0.1, 1000.0));
-        assert_eq!(major, vec![0.1, 1.0, 10.0, 100.0, 1000.0]);
-        assert_eq!(minor.len(), 4 * 8);
+fn log_data_item(
+    rec: &rerun::RecordingStream,
+    id: &str,
+    base: &str,
+    item: &DataItem,
+    is_static: bool,
+) -> Result<(), RrdError> {
+    let log = |ent: String, arch: &dyn rerun::AsComponents| {
+        if is_static {
+            rec.log_static(ent, arch)
+        } else {
+            rec.log(ent, arch)
+        }
+    };
+    match item {
+        DataItem::Lines {
+            leaf,
+            strips,
+            color: c,
+            width,
+            order,
+        } => {
+            let strips: Vec<Vec<[f32; 2]>> = strips
+                .iter()
+                .map(|s| s.iter().map(|p| [p[0] as f32, p[1] as f32]).collect())
+                .collect();
+            log(
+                format!("{base}/{leaf}"),
+                &LineStrips2D::new(strips)
+                    .with_colors([color(*c)])
+                    .with_radii([Radius::new_ui_points(width / 2.0)])
+                    .with_draw_order(*order),
+            )
+        }
+        DataItem::Points {
+            leaf,
+            points,
+            colors,
+            radius,
+            hover,
+            order,
+        } => {
+            let mut a = Points2D::new(points.iter().map(|p| [p[0] as f32, p[1] as f32]))
+                .with_colors(colors.iter().map(|c| color(*c)))
+                .with_radii([Radius::new_ui_points(*radius)])
+                .with_draw_order(*order);
+            if !hover.is_empty() {
+                a = a
+                    .with_labels(hover.iter().map(|h| crate::glyphs::drawable_text(h)))
+                    .with_show_labels(false);
+            }
+            log(format!("{base}/{leaf}"), &a)
+        }
+        DataItem::Fill {
+            leaf,
+            x,
+            y,
+            color: c,
+            order,
+        } => {
+            let px: Vec<u8> = (0..4).flat_map(|_| *c).collect();
+            let img = Image::from_rgba32(px, [2, 2]).with_draw_order(*order);
+            let place = Transform3D::from_translation([x.0 as f32, y.0 as f32, 0.0]).with_scale([
+                ((x.1 - x.0) / 2.0) as f32,
+                ((y.1 - y.0) / 2.0) as f32,
+                1.0,
+            ]);
+            log(format!("{base}/{leaf}"), &img).and_then(|_| log(format!("{base}/{leaf}"), &place))
+        }
+        DataItem::Field {
+            leaf,
+            nx,
+            ny,
+            values,
+            x,
+            y,
+            range,
+            order,
+        } => {
+            let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let img =
+                DepthImage::from_data_type_and_bytes(bytes, [*nx as u32, *ny as u32], rerun::ChannelDatatype::F32)
+                    .with_meter(1.0)
+                    .with_colormap(rerun::components::Colormap::Viridis)
+                    .with_depth_range([range.0, range.1])
+                    .with_draw_order(*order);
+            // Pixel (0, 0) is the top-left cell: the largest y.
+            let place = Transform3D::from_translation([x.0 as f32, y.1 as f32, 0.0]).with_scale([
+                ((x.1 - x.0) / *nx as f64) as f32,
+                -((y.1 - y.0) / *ny as f64) as f32,
+                1.0,
+            ]);
+            log(format!("{base}/{leaf}"), &img).and_then(|_| log(format!("{base}/{leaf}"), &place))
+        }
     }
+    .map_err(sdk(id))
+}
+
+fn log_frame_item(rec: &rerun::RecordingStream, id: &str, base: &str, item: &FrameItem) -> Result<(), RrdError> {
+    match item {
+        FrameItem::Lines {
+            leaf,
+            strips,
+            color: c,
+            width,
+            order,
+        } => rec.log_static(
+            format!("{base}/{leaf}"),
+            &LineStrips2D::new(strips.clone())
+                .with_colors([color(*c)])
+                .with_radii([Radius::new_ui_points(width / 2.0)])
+                .with_draw_order(*order),
+        ),
+        FrameItem::Labels {
+            leaf, labels, order, ..
+        } => {
+            if labels.is_empty() {
+                return Ok(());
+            }
+            rec.log_static(
+                format!("{base}/{leaf}"),
+                &Points2D::new(labels.iter().map(|l| [l.at.0, l.at.1]))
+                    .with_labels(labels.iter().map(|l| crate::glyphs::drawable_text(&l.text)))
+                    .with_show_labels(true)
+                    .with_radii([Radius::new_ui_points(0.0)])
+                    .with_colors([color(LABEL_TEXT)])
+                    .with_draw_order(*order),
+            )
+        }
+        FrameItem::Dots {
+            leaf,
+            points,
+            colors,
+            radius,
+            order,
+        } => rec.log_static(
+            format!("{base}/{leaf}"),
+            &Points2D::new(points.clone())
+                .with_colors(colors.iter().map(|c| color(*c)))
+                .with_radii([Radius::new_ui_points(*radius)])
+                .with_draw_order(*order),
+        ),
+        FrameItem::ColorBar { leaf, rect, range } => {
+            const N: usize = 128;
+            let values: Vec<u8> = (0..N)
+                .flat_map(|k| {
+                    let t = 1.0 - (k as f64 + 0.5) / N as f64;
+                    ((range.0 + t * (range.1 - range.0)) as f32).to_le_bytes()
+                })
+                .collect();
+            let img = DepthImage::from_data_type_and_bytes(values, [1, N as u32], rerun::ChannelDatatype::F32)
+                .with_meter(1.0)
+                .with_colormap(rerun::components::Colormap::Viridis)
+                .with_depth_range([range.0, range.1]);
+            let place = Transform3D::from_translation([rect.x0, rect.y0, 0.0]).with_scale([
+                rect.x1 - rect.x0,
+                (rect.y1 - rect.y0) / N as f32,
+                1.0,
+            ]);
+            rec.log_static(format!("{base}/{leaf}"), &img)
+                .and_then(|_| rec.log_static(format!("{base}/{leaf}"), &place))
+        }
+    }
+    .map_err(sdk(id))
+}
+
+fn log_plot(rec: &rerun::RecordingStream, id: &str, p: &Plot2D) -> Result<(), RrdError> {
+    let s = &p.slug;
+    if let Some(sv) = &p.series {
+        for c in &sv.curves {
+            let path = format!("{s}/series/{}", c.leaf);
+            rec.log_static(
+                path.clone(),
+                &SeriesLines::new()
+                    .with_names([crate::glyphs::drawable_text(&c.name)])
+                    .with_colors([color(c.color)])
+                    .with_widths([c.width]),
+            )
+            .map_err(sdk(id))?;
+            let tl = rerun::TimelineName::try_new(&sv.timeline).map_err(sdk(id))?;
+            let times = if sv.seconds {
+                TimeColumn::new_duration_secs(tl, c.t.iter().copied())
+            } else {
+                TimeColumn::new_sequence(tl, c.t.iter().map(|v| v.round() as i64))
+            };
+            let cols = Scalars::new(c.y.iter().copied())
+                .columns_of_unit_batches()
+                .map_err(sdk(id))?;
+            rec.send_columns(path, [times], cols).map_err(sdk(id))?;
+        }
+        return Ok(());
+    }
+    let m = p.map;
+    rec.log_static(
+        format!("{s}/data"),
+        &Transform3D::from_translation([m.ax as f32, m.ay as f32, 0.0]).with_scale([m.bx as f32, m.by as f32, 1.0]),
+    )
+    .map_err(sdk(id))?;
+    for item in &p.data {
+        log_data_item(rec, id, &format!("{s}/data"), item, true)?;
+    }
+    for item in &p.frame {
+        log_frame_item(rec, id, &format!("{s}/axes"), item)?;
+    }
+    if let Some(a) = &p.animation {
+        let tl = rerun::TimelineName::try_new(&a.timeline).map_err(sdk(id))?;
+        for (index, caption, items) in &a.frames {
+            rec.set_time_sequence(tl, *index);
+            for item in items {
+                log_data_item(rec, id, &format!("{s}/data"), item, false)?;
+            }
+            rec.log(
+                format!("{s}/axes/caption"),
+                &Points2D::new([[caption.at.0, caption.at.1]])
+                    .with_labels([crate::glyphs::drawable_text(&caption.text)])
+                    .with_show_labels(true)
+                    .with_radii([Radius::new_ui_points(0.0)])
+                    .with_colors([color(LABEL_TEXT)])
+                    .with_draw_order(45.0),
+            )
+            .map_err(sdk(id))?;
+        }
+        rec.reset_time();
+    }
+    Ok(())
+}
+
+fn log_item3d(
+    rec: &rerun::RecordingStream,
+    path: String,
+    item: &Item3D,
+    is_static: bool,
+) -> rerun::RecordingStreamResult<()> {
+    let log = |arch: &dyn rerun::AsComponents| {
+        if is_static {
+            rec.log_static(path.clone(), arch)
+        } else {
+            rec.log(path.clone(), arch)
+        }
+    };
+    match item {
+        Item3D::Lines {
+            strips,
+            color: c,
+            width,
+            ..
+        } => log(&LineStrips3D::new(strips.clone())
+            .with_colors([color(*c)])
+            .with_radii([Radius::new_ui_points(width / 2.0)])),
+        Item3D::Points {
+            points,
+            colors,
+            radius,
+            labels,
+            show_labels,
+            ..
+        } => log(&Points3D::new(points.clone())
+            .with_colors(colors.iter().map(|c| color(*c)))
+            .with_radii([Radius::new_ui_points(*radius)])
+            .with_labels(labels.iter().map(|l| crate::glyphs::drawable_text(l)))
+            .with_show_labels(*show_labels)),
+        Item3D::Boxes {
+            centers,
+            half_sizes,
+            labels,
+            color: c,
+            ..
+        } => log(
+            &Boxes3D::from_centers_and_half_sizes(centers.clone(), half_sizes.clone())
+                .with_labels(labels.iter().map(|l| crate::glyphs::drawable_text(l)))
+                .with_colors([color(*c)]),
+        ),
+        Item3D::Mesh {
+            positions,
+            colors,
+            triangles,
+            ..
+        } => log(&Mesh3D::new(positions.clone())
+            .with_vertex_colors(colors.iter().map(|c| color(*c)))
+            .with_triangle_indices(triangles.clone())),
+    }
+}
+
+fn leaf3d(item: &Item3D) -> &str {
+    match item {
+        Item3D::Lines { leaf, .. }
+        | Item3D::Points { leaf, .. }
+        | Item3D::Boxes { leaf, .. }
+        | Item3D::Mesh { leaf, .. } => leaf,
+    }
+}
+
+fn log_space(rec: &rerun::RecordingStream, id: &str, s: &Space3D) -> Result<(), RrdError> {
+    for item in &s.statics {
+        log_item3d(rec, format!("{}/{}", s.slug, leaf3d(item)), item, true).map_err(sdk(id))?;
+    }
+    if let Some((timeline, frames)) = &s.animation {
+        let tl = rerun::TimelineName::try_new(timeline).map_err(sdk(id))?;
+        for (index, items) in frames {
+            rec.set_time_sequence(tl, *index);
+            for item in items {
+                log_item3d(rec, format!("{}/{}", s.slug, leaf3d(item)), item, false).map_err(sdk(id))?;
+            }
+        }
+        rec.reset_time();
+    }
+    Ok(())
+}
+
+/// Logs a table's columns under `entity`, one row per step of the `row` timeline.
+pub fn log_table(rec: &rerun::RecordingStream, id: &str, entity: &str, t: &DataTable) -> Result<(), RrdError> {
+    let n = t.rows();
+    if n == 0 {
+        return Ok(());
+    }
+    let mut any = AnyValues::default();
+    for c in &t.columns {
+        let array: arrow::array::ArrayRef = match &c.data {
+            ColumnData::Num(v) => Arc::new(arrow::array::Float64Array::from_iter(
+                v.iter().map(|x| if x.is_nan() { None } else { Some(*x) }),
+            )),
+            ColumnData::Text(v) => Arc::new(arrow::array::StringArray::from_iter_values(v.iter())),
+        };
+        any = any.with_component_from_data(rerun::ComponentIdentifier::try_new(&c.name).map_err(sdk(id))?, array);
+    }
+    let columns: Vec<rerun::SerializedComponentColumn> = rerun::AsComponents::as_serialized_batches(&any)
+        .into_iter()
+        .map(|b| b.partitioned(std::iter::repeat_n(1, n)))
+        .collect::<Result<_, _>>()
+        .map_err(sdk(id))?;
+    let rows = TimeColumn::new_sequence(ROW_TIMELINE, 0..n as i64);
+    rec.send_columns(entity, [rows], columns).map_err(sdk(id))
+}
+
+/// Encodes the scene as an `.rrd` (recording plus blueprint) in memory.
+pub fn scene_rrd(scene: &Scene) -> Result<Vec<u8>, RrdError> {
+    let id = scene.id.as_str();
+    let (rec, storage) = RecordingStreamBuilder::new("acoss")
+        .recording_id(recording_id(id))
+        .recording_name(id.to_string())
+        .memory()
+        .map_err(sdk(id))?;
+    crate::blueprint::send(&rec, &recording_id(id), &blueprint(scene)).map_err(|e| RrdError::Sdk(id.to_string(), e))?;
+    rec.log_static("about", &TextDocument::from_markdown(scene.about_md.clone()))
+        .map_err(sdk(id))?;
+    for v in &scene.views {
+        match v {
+            View::Plot(p) => log_plot(&rec, id, p)?,
+            View::Space(s) => log_space(&rec, id, s)?,
+        }
+    }
+    log_table(&rec, id, TABLE_ENTITY, &scene.table)?;
+    rec.flush_blocking().map_err(sdk(id))?;
+    storage.drain_as_bytes().map_err(sdk(id))
 }

@@ -26,6 +26,7 @@
 
 use super::ControlError;
 use super::transfer::{ModalPlant, SsTransfer, Transfer, inverse, matmul, plus_identity};
+use crate::fmt::short;
 use crate::freq::log_grid;
 use crate::linalg::c64;
 use crate::linalg::riccati::RiccatiDiagnostics;
@@ -221,7 +222,7 @@ pub fn design(rom_model: &ModalModel, opts: &LqgOptions) -> Result<LqgDesign, Co
     let h = 1.0 / gb[0];
     if !h.is_finite() {
         return Err(ControlError::InvalidModel(format!(
-            "σ̄[Ĝ(j{} rad/s)] = {}: cannot scale H",
+            "σ_max[Ĝ(j{} rad/s)] = {}: cannot scale H",
             opts.bandwidth_rad_per_s, gb[0]
         )));
     }
@@ -235,7 +236,7 @@ pub fn design(rom_model: &ModalModel, opts: &LqgOptions) -> Result<LqgDesign, Co
     let band = log_grid(opts.gap_band_rad_per_s.0, opts.gap_band_rad_per_s.1, 300);
     let lq_sigma: Vec<Vec<f64>> = band.iter().map(|&w| sigma(&lq.eval(c64::new(0.0, w)), m, m)).collect();
     let mut steps: Vec<RecoveryStep> = Vec::new();
-    let mut stopped = format!("reached the sweep limit q = {:e}", opts.q_limit);
+    let mut stopped = format!("reached the sweep limit q = {}", short(opts.q_limit, 3));
     let n_steps = ((opts.q_limit / opts.q_first).log10() * opts.steps_per_decade as f64).round() as usize;
     for k in 0..=n_steps {
         let q = opts.q_first * 10f64.powf(k as f64 / opts.steps_per_decade as f64);
@@ -249,13 +250,18 @@ pub fn design(rom_model: &ModalModel, opts: &LqgOptions) -> Result<LqgDesign, Co
             Ok(e) if e.diagnostics.rel_residual <= 1e-8 && e.diagnostics.closed_loop_stability < 0.0 => e,
             Ok(e) => {
                 stopped = format!(
-                    "at q = {q:.3e} the filter Riccati solution is no longer accurate (relative residual {:.1e}, max Re λ(A − K_fC) = {:.2e})",
-                    e.diagnostics.rel_residual, e.diagnostics.closed_loop_stability
+                    "at q = {} the filter Riccati solution is no longer accurate (relative residual {}, max Re λ(A − K_fC) = {})",
+                    short(q, 3),
+                    short(e.diagnostics.rel_residual, 2),
+                    short(e.diagnostics.closed_loop_stability, 3)
                 );
                 break;
             }
             Err(e) => {
-                stopped = format!("at q = {q:.3e} the filter Riccati equation failed: {e}");
+                stopped = format!(
+                    "at q = {} the filter Riccati equation has no accepted solution ({e})",
+                    short(q, 3)
+                );
                 break;
             }
         };

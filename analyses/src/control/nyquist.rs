@@ -237,7 +237,7 @@ pub fn nyquist(
         tries += 1;
         if tries > 200 {
             return Err(ControlError::NotCertified(format!(
-                "σ̄[K(s)G(s)] does not fall below 1/2 on any arc |s| = R up to {radius:.3e}: the loop is not strictly proper"
+                "σ_max[K(s)G(s)] does not fall below 1/2 on any arc |s| = R up to {radius:.3e}: the loop is not strictly proper"
             )));
         }
     }

@@ -79,6 +79,9 @@ pub enum IdentError {
     /// A combination the analysis does not support.
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// A model the analysis cannot use (too few modes, wrong channels).
+    #[error("{0}")]
+    InvalidModel(String),
 }
 
 /// Which influence parameters are identified: Cases 1–3 of the report's

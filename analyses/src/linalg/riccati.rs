@@ -52,6 +52,7 @@
 use super::error::{LinalgError, check_finite, check_shape, check_square};
 use super::expm::norm1;
 use super::lyapunov::{SylvesterSolver, lyap};
+use crate::fmt::short;
 use faer::Mat;
 use faer::linalg::solvers::{Solve, SolveLstsq};
 
@@ -104,7 +105,7 @@ fn check_symmetric(arg: &'static str, m: &Mat<f64>) -> Result<(), LinalgError> {
                 return Err(LinalgError::SingularArg {
                     arg,
                     detail: format!(
-                        "not symmetric: entry ({i},{j}) = {:e} vs ({j},{i}) = {:e}",
+                        "not symmetric: entry ({i},{j}) = {} vs ({j},{i}) = {}",
                         m[(i, j)],
                         m[(j, i)]
                     ),
@@ -211,7 +212,9 @@ fn check_residual(method: &'static str, rel: f64) -> Result<(), LinalgError> {
             method,
             iterations: 0,
             detail: format!(
-                "relative residual {rel:e} after refinement exceeds {MAX_REL_RESIDUAL:e}: the problem is too ill-conditioned"
+                "relative residual {} after refinement exceeds {}: the problem is too ill-conditioned",
+                short(rel, 3),
+                short(MAX_REL_RESIDUAL, 2)
             ),
         });
     }
@@ -329,7 +332,8 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
     if !converged {
         return Err(LinalgError::NoStabilizingSolution {
             reason: format!(
-                "the sign iteration did not converge ({iterations} iterations, last relative step {last:e}): the Hamiltonian has eigenvalues on or near the imaginary axis"
+                "the sign iteration did not converge ({iterations} iterations, last relative step {}): the Hamiltonian has eigenvalues on or near the imaginary axis",
+                short(last, 3)
             ),
         });
     }
@@ -387,7 +391,8 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
     if abscissa >= 0.0 {
         return Err(LinalgError::NoStabilizingSolution {
             reason: format!(
-                "the computed closed loop A − GX has an eigenvalue with Re λ = {abscissa:e} ≥ 0 (an unstable mode is not stabilisable)"
+                "the computed closed loop A − GX has an eigenvalue with Re λ = {} ≥ 0 (an unstable mode is not stabilisable)",
+                short(abscissa, 3)
             ),
         });
     }
@@ -510,7 +515,8 @@ fn sda(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<(Mat<f64>, usize, f64
     if !converged {
         return Err(LinalgError::NoStabilizingSolution {
             reason: format!(
-                "the doubling iteration did not converge ({iterations} iterations, last relative step {last:e}): the symplectic pencil has eigenvalues on or near the unit circle"
+                "the doubling iteration did not converge ({iterations} iterations, last relative step {}): the symplectic pencil has eigenvalues on or near the unit circle",
+                short(last, 3)
             ),
         });
     }

@@ -1,5 +1,8 @@
-//! The catalogue of named analyses: every figure and table acoss reproduces (or says why it
-//! cannot), with the source item it corresponds to and the function that computes it.
+//! The catalogue: every figure and table acoss reproduces (or says why it cannot), as one
+//! typed registry. An entry names its id, the source item, its status and the preset it
+//! runs — a study of `acoss-analyses` with fixed settings that the command-line options
+//! may change. This module and its children are wiring only: the numerics are in
+//! `acoss_analyses::studies`, the figures in `acoss_viz`.
 
 pub mod cases;
 pub mod control;
@@ -9,7 +12,10 @@ pub mod sigma;
 pub mod table_3_2;
 
 use crate::context::Ctx;
-use acoss_viz::Figure;
+use crate::error::bad_input;
+use acoss_analyses::plot::FigureData;
+use acoss_analyses::studies::{FigureStudy, TableStudy};
+use serde::Serialize;
 use serde_json::Value;
 
 /// How faithfully an item is reproduced.
@@ -44,6 +50,16 @@ pub enum Kind {
     Table,
 }
 
+impl Kind {
+    /// Lower-case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Figure => "figure",
+            Kind::Table => "table",
+        }
+    }
+}
+
 /// A computed table.
 #[derive(Debug, Clone)]
 pub struct Table {
@@ -65,7 +81,7 @@ impl Table {
     /// Markdown rendering.
     pub fn markdown(&self) -> String {
         let header: Vec<&str> = self.header.iter().map(String::as_str).collect();
-        let mut s = acoss_viz::csv::table_markdown(&self.title, &header, &self.rows);
+        let mut s = acoss_viz::table::table_markdown(&self.title, &header, &self.rows);
         if !self.notes_md.is_empty() {
             s.push('\n');
             s.push_str(&self.notes_md);
@@ -79,32 +95,57 @@ impl Table {
     /// CSV rendering.
     pub fn csv(&self) -> String {
         let header: Vec<&str> = self.header.iter().map(String::as_str).collect();
-        acoss_viz::csv::table_csv(&header, &self.rows)
+        acoss_viz::table::table_csv(&header, &self.rows)
     }
+}
+
+/// A computed figure.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// Id.
+    pub id: String,
+    /// Title (`<id>: <caption>`).
+    pub title: String,
+    /// Prose of the text panel.
+    pub about_md: String,
+    /// What is plotted.
+    pub figure: FigureData,
+    /// Machine-readable record.
+    pub json: Value,
 }
 
 /// What an analysis produces.
 #[derive(Debug, Clone)]
 pub enum Product {
     /// A figure and its JSON record.
-    Figure(Box<Figure>, Value),
+    Figure(Box<Figure>),
     /// A table.
     Table(Table),
-    /// A surface over a 2-D grid (3-D mesh, heat map, slices) and its JSON record.
-    Surface(Box<acoss_viz::surface::SurfaceFigure>, Value),
-    /// Plane panels (pole–zero maps, Nyquist contours) and line panels, with its JSON record.
-    Plane(Box<acoss_viz::plane::PlaneFigure>, Value),
-    /// Animated mode shapes (3-D) with 2-D projections for the PNG, and its JSON record.
-    Structure(Box<acoss_viz::structure::StructureFigure>, Value),
-    /// Time series on a `time` timeline, and its JSON record.
-    Timeline(Box<acoss_viz::timeline::TimelineFigure>, Value),
 }
 
-/// The function computing an item.
-pub type RunFn = fn(&Ctx) -> anyhow::Result<Product>;
+/// What an entry runs: a study family with its fixed settings.
+#[derive(Debug, Clone)]
+pub enum Preset {
+    /// Needs data that is not public.
+    NotPossible,
+    /// A σ plot (`acoss sigma`).
+    Sigma(sigma::SigmaPreset),
+    /// A Bode plot (`acoss bode`).
+    Bode(sigma::BodePreset),
+    /// Table 3-2.
+    Table32,
+    /// Loop analysis and LQG design (Section 6).
+    Control(control::ControlPreset),
+    /// Identifiability (Sections 5, 6).
+    Ident(ident::IdentPreset),
+    /// Expected-likelihood surfaces (Section 4).
+    Likelihood(likelihood::LikelihoodPreset),
+    /// The CASES workflow.
+    Cases(cases::CasesPreset),
+}
 
 /// One catalogue entry.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Entry {
     /// Id used on the command line and as the file stem.
     pub id: &'static str,
@@ -116,8 +157,32 @@ pub struct Entry {
     pub status: Status,
     /// What differs from the source, or why it is not possible.
     pub note: &'static str,
-    /// The computation (`None` for items that are not possible).
-    pub run: Option<RunFn>,
+    /// What it runs.
+    pub preset: Preset,
+}
+
+impl Entry {
+    /// Whether the entry can run.
+    pub fn runnable(&self) -> bool {
+        !matches!(self.preset, Preset::NotPossible)
+    }
+
+    /// Computes the entry.
+    pub fn run(&self, ctx: &Ctx) -> anyhow::Result<Product> {
+        match &self.preset {
+            Preset::NotPossible => bad_input(format!(
+                "`{}` ({}) is not possible: {}",
+                self.id, self.reproduces, self.note
+            )),
+            Preset::Sigma(p) => sigma::run_sigma(self, p, ctx),
+            Preset::Bode(p) => sigma::run_bode(self, p, ctx),
+            Preset::Table32 => table_3_2::run(self, ctx),
+            Preset::Control(p) => control::run(self, p, ctx),
+            Preset::Ident(p) => ident::run(self, p, ctx),
+            Preset::Likelihood(p) => likelihood::run(self, p, ctx),
+            Preset::Cases(p) => cases::run(self, p, ctx),
+        }
+    }
 }
 
 /// Every entry, in the order `acoss list` and `acoss reproduce` use.
@@ -142,83 +207,44 @@ fn not_possible() -> Vec<Entry> {
     const CONCEPTS: &str =
         "influence coefficients at nodes 46, 42, 43 and of the node-11 shakers (concepts 1, 2, 6) are not printed";
     const LOS: &str = "needs the node-46 disturbance and LOS/DEFOCUS influence coefficients of the 84-mode NASTRAN model, which are not public";
+    let e = |id, reproduces, note| Entry {
+        id,
+        reproduces,
+        kind: Kind::Figure,
+        status: Status::NotPossible,
+        note,
+        preset: Preset::NotPossible,
+    };
     vec![
-        Entry {
-            id: "fig-2-2",
-            reproduces: "ACOSS-16 Figs. 2-2a..c (disturbance to LOS/DEFOCUS)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: LOS,
-            run: None,
-        },
-        Entry {
-            id: "fig-2-4",
-            reproduces: "ACOSS-16 Figs. 2-4a..c (concept 1 loop transmissions)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: CONCEPTS,
-            run: None,
-        },
-        Entry {
-            id: "fig-2-5",
-            reproduces: "ACOSS-16 Fig. 2-5 (concept 1 singular values)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: CONCEPTS,
-            run: None,
-        },
-        Entry {
-            id: "fig-2-6",
-            reproduces: "ACOSS-16 Figs. 2-6a..c (concept 2 loop transmissions)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: CONCEPTS,
-            run: None,
-        },
-        Entry {
-            id: "fig-2-7",
-            reproduces: "ACOSS-16 Fig. 2-7 (concept 2 singular values)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: CONCEPTS,
-            run: None,
-        },
-        Entry {
-            id: "fig-2-12",
-            reproduces: "ACOSS-16 Figs. 2-12a..c (concept 6 loop transmissions)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: CONCEPTS,
-            run: None,
-        },
-        Entry {
-            id: "fig-2-13",
-            reproduces: "ACOSS-16 Fig. 2-13 (concept 6 singular values)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: CONCEPTS,
-            run: None,
-        },
-        Entry {
-            id: "fig-6-2",
-            reproduces: "ACOSS-16 Fig. 6-2 (closed-loop disturbance to LOS)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: LOS,
-            run: None,
-        },
-        Entry {
-            id: "fig-6-20",
-            reproduces: "ACOSS-16 Figs. 6-20a..c (closed-loop disturbance to LOS)",
-            kind: Kind::Figure,
-            status: Status::NotPossible,
-            note: LOS,
-            run: None,
-        },
+        e("fig-2-2", "ACOSS-16 Figs. 2-2a..c (disturbance to LOS/DEFOCUS)", LOS),
+        e(
+            "fig-2-4",
+            "ACOSS-16 Figs. 2-4a..c (concept 1 loop transmissions)",
+            CONCEPTS,
+        ),
+        e("fig-2-5", "ACOSS-16 Fig. 2-5 (concept 1 singular values)", CONCEPTS),
+        e(
+            "fig-2-6",
+            "ACOSS-16 Figs. 2-6a..c (concept 2 loop transmissions)",
+            CONCEPTS,
+        ),
+        e("fig-2-7", "ACOSS-16 Fig. 2-7 (concept 2 singular values)", CONCEPTS),
+        e(
+            "fig-2-12",
+            "ACOSS-16 Figs. 2-12a..c (concept 6 loop transmissions)",
+            CONCEPTS,
+        ),
+        e("fig-2-13", "ACOSS-16 Fig. 2-13 (concept 6 singular values)", CONCEPTS),
+        e("fig-6-2", "ACOSS-16 Fig. 6-2 (closed-loop disturbance to LOS)", LOS),
+        e(
+            "fig-6-20",
+            "ACOSS-16 Figs. 6-20a..c (closed-loop disturbance to LOS)",
+            LOS,
+        ),
     ]
 }
 
-/// Builds the common part of a figure's JSON record.
+/// Builds the common part of a record: id, title, source item, generator.
 pub fn json_header(entry_id: &str, reproduces: &str, title: &str) -> serde_json::Map<String, Value> {
     let mut m = serde_json::Map::new();
     m.insert("id".into(), Value::from(entry_id));
@@ -231,18 +257,40 @@ pub fn json_header(entry_id: &str, reproduces: &str, title: &str) -> serde_json:
     m
 }
 
-/// A "nice" axis step: 1, 2 or 5 times a power of ten, not below `x`.
-pub fn nice_step(x: f64) -> f64 {
-    let e = 10f64.powf(x.log10().floor());
-    let m = x / e;
-    let k = if m <= 1.0 {
-        1.0
-    } else if m <= 2.0 {
-        2.0
-    } else if m <= 5.0 {
-        5.0
-    } else {
-        10.0
-    };
-    k * e
+/// The JSON of a record: the header, then every field of the record.
+pub fn record_json<R: Serialize>(id: &str, reproduces: &str, title: &str, record: &R) -> anyhow::Result<Value> {
+    let mut j = json_header(id, reproduces, title);
+    match serde_json::to_value(record)? {
+        Value::Object(o) => j.extend(o),
+        other => {
+            j.insert("record".into(), other);
+        }
+    }
+    Ok(Value::Object(j))
+}
+
+/// The product of a figure study run as entry `e` (or a verb named `id`).
+pub fn figure_product<R: Serialize>(id: &str, reproduces: &str, st: FigureStudy<R>) -> anyhow::Result<Product> {
+    let title = format!("{id}: {}", st.caption);
+    let json = record_json(id, reproduces, &title, &st.record)?;
+    Ok(Product::Figure(Box::new(Figure {
+        id: id.to_string(),
+        title,
+        about_md: st.about_md,
+        figure: st.figure,
+        json,
+    })))
+}
+
+/// The product of a table study.
+pub fn table_product<R: Serialize>(id: &str, reproduces: &str, st: TableStudy<R>) -> anyhow::Result<Product> {
+    let json = record_json(id, reproduces, &st.title, &st.record)?;
+    Ok(Product::Table(Table {
+        id: id.to_string(),
+        title: st.title,
+        header: st.header,
+        rows: st.rows,
+        notes_md: st.notes_md,
+        json,
+    }))
 }

@@ -26,7 +26,7 @@ pub fn run(args: ListArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
             writeln!(out, "| source item | id | command | status | notes |")?;
             writeln!(out, "| --- | --- | --- | --- | --- |")?;
             for e in &es {
-                let cmd = match (e.run.is_some(), e.kind) {
+                let cmd = match (e.runnable(), e.kind) {
                     (false, _) => "—".to_string(),
                     (true, Kind::Figure) => format!("`acoss run {}`", e.id),
                     (true, Kind::Table) => format!("`acoss table {}`", e.id),

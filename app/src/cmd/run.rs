@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 pub fn runnable(id: &str) -> anyhow::Result<Entry> {
     match catalog::find(id) {
         None => bad_input(format!("unknown id `{id}` (see `acoss list`)")),
-        Some(e) if e.run.is_none() => bad_input(format!("`{id}` ({}) is not possible: {}", e.reproduces, e.note)),
+        Some(e) if !e.runnable() => bad_input(format!("`{id}` ({}) is not possible: {}", e.reproduces, e.note)),
         Some(e) => Ok(e),
     }
 }
@@ -19,11 +19,14 @@ pub fn runnable(id: &str) -> anyhow::Result<Entry> {
 /// Prepares the files of a product in memory.
 pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
     match product {
-        Product::Figure(fig, json) => Ok(acoss_viz::figure_outputs(dir, fig, json)?),
-        Product::Surface(sf, json) => Ok(acoss_viz::surface::surface_outputs(dir, sf, json)?),
-        Product::Plane(pf, json) => Ok(acoss_viz::plane::plane_outputs(dir, pf, json)?),
-        Product::Structure(sf, json) => Ok(acoss_viz::structure::structure_outputs(dir, sf, json)?),
-        Product::Timeline(tf, json) => Ok(acoss_viz::timeline::timeline_outputs(dir, tf, json)?),
+        Product::Figure(f) => {
+            let meta = acoss_viz::Meta {
+                id: &f.id,
+                title: &f.title,
+                about_md: &f.about_md,
+            };
+            Ok(acoss_viz::figure_outputs(dir, &meta, &f.figure, &f.json)?)
+        }
         Product::Table(t) => {
             let mut o = Outputs::new();
             o.add(dir.join(format!("{}.md", t.id)), t.markdown().into_bytes());
@@ -39,8 +42,7 @@ pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
 
 /// Computes one entry and writes its files; returns the paths written.
 pub fn run_entry(entry: &Entry, ctx: &Ctx, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let f = entry.run.expect("runnable entries have a run function");
-    let product = f(ctx)?;
+    let product = entry.run(ctx)?;
     let out = outputs(dir, &product)?;
     Ok(out.commit()?)
 }

@@ -16,8 +16,7 @@ pub fn run(args: TableArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> 
         ));
     }
     let ctx = Ctx::new(args.options)?;
-    let f = e.run.expect("runnable");
-    match f(&ctx)? {
+    match e.run(&ctx)? {
         Product::Table(t) => {
             match args.format {
                 TableFormat::Md => write!(out, "{}", t.markdown())?,
@@ -25,11 +24,7 @@ pub fn run(args: TableArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> 
             }
             Ok(())
         }
-        Product::Figure(..)
-        | Product::Surface(..)
-        | Product::Plane(..)
-        | Product::Structure(..)
-        | Product::Timeline(..) => {
+        Product::Figure(..) => {
             anyhow::bail!("`{}` produced a figure", e.id)
         }
     }

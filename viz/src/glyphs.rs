@@ -1,0 +1,278 @@
+//! Which characters a figure may use: those both the Rerun viewer's fonts and the PNG's
+//! embedded DejaVu Sans draw.
+//!
+//! The viewer (Rerun 0.36.3) draws text with egui's proportional family: Inter Medium
+//! (re_ui 0.36.3) then egui's defaults Ubuntu Light, Noto Emoji and the emoji icon font
+//! (epaint_default_fonts 0.36.0). The table below is the intersection of their character
+//! maps with DejaVu Sans (`assets/fonts/DejaVuSans.ttf`), read with fontTools on
+//! 2026-12-15. Combining diacritics (U+0300..U+036F) are excluded although the fonts have
+//! them: egui does not compose them, so `σ_max` shows as `σ` followed by a stray bar. Missing
+//! from the viewer, for example: `∠` (U+2220), `∈` (U+2208), `ℝ`, `∇`, `ᵀ`, `⊤`, `∥`.
+
+/// Inclusive code-point ranges every renderer draws.
+const DRAWABLE: &[(u32, u32)] = &[
+    (0x0020, 0x007E),
+    (0x00A0, 0x02E9),
+    (0x02EC, 0x02EE),
+    (0x02F3, 0x02F3),
+    (0x02F7, 0x02F7),
+    (0x0370, 0x0377),
+    (0x037A, 0x037F),
+    (0x0384, 0x038A),
+    (0x038C, 0x038C),
+    (0x038E, 0x03A1),
+    (0x03A3, 0x03E1),
+    (0x03F0, 0x04FF),
+    (0x0E3F, 0x0E3F),
+    (0x1D43, 0x1D43),
+    (0x1D47, 0x1D49),
+    (0x1D4D, 0x1D4D),
+    (0x1D4F, 0x1D50),
+    (0x1D52, 0x1D52),
+    (0x1D56, 0x1D58),
+    (0x1D5B, 0x1D5B),
+    (0x1D62, 0x1D65),
+    (0x1D9C, 0x1D9C),
+    (0x1DA0, 0x1DA0),
+    (0x1DBB, 0x1DBB),
+    (0x1DBF, 0x1DBF),
+    (0x1DC4, 0x1DC9),
+    (0x1E00, 0x1EFB),
+    (0x1F00, 0x1F15),
+    (0x1F18, 0x1F1D),
+    (0x1F20, 0x1F45),
+    (0x1F48, 0x1F4D),
+    (0x1F50, 0x1F57),
+    (0x1F59, 0x1F59),
+    (0x1F5B, 0x1F5B),
+    (0x1F5D, 0x1F5D),
+    (0x1F5F, 0x1F7D),
+    (0x1F80, 0x1FB4),
+    (0x1FB6, 0x1FC4),
+    (0x1FC6, 0x1FD3),
+    (0x1FD6, 0x1FDB),
+    (0x1FDD, 0x1FEF),
+    (0x1FF2, 0x1FF4),
+    (0x1FF6, 0x1FFE),
+    (0x2000, 0x200B),
+    (0x2010, 0x2027),
+    (0x202F, 0x205F),
+    (0x2070, 0x2071),
+    (0x2074, 0x208E),
+    (0x2090, 0x209C),
+    (0x20A0, 0x20B5),
+    (0x20B8, 0x20BA),
+    (0x20BD, 0x20BD),
+    (0x20DB, 0x20DC),
+    (0x2100, 0x2101),
+    (0x2103, 0x2103),
+    (0x2105, 0x2106),
+    (0x2109, 0x2109),
+    (0x2113, 0x2113),
+    (0x2116, 0x2117),
+    (0x211E, 0x2123),
+    (0x2126, 0x2126),
+    (0x212A, 0x212B),
+    (0x212E, 0x212E),
+    (0x2132, 0x2132),
+    (0x2135, 0x2135),
+    (0x2139, 0x2139),
+    (0x213B, 0x213B),
+    (0x2153, 0x2185),
+    (0x2190, 0x2199),
+    (0x21A9, 0x21AA),
+    (0x21B0, 0x21B1),
+    (0x21B3, 0x21B5),
+    (0x21BA, 0x21BB),
+    (0x21D0, 0x21D0),
+    (0x21D2, 0x21D2),
+    (0x21D4, 0x21D4),
+    (0x21DE, 0x21DF),
+    (0x21E4, 0x21E5),
+    (0x21E7, 0x21E7),
+    (0x21EA, 0x21EA),
+    (0x2202, 0x2202),
+    (0x2205, 0x2206),
+    (0x220F, 0x220F),
+    (0x2211, 0x2212),
+    (0x2215, 0x2215),
+    (0x2219, 0x221A),
+    (0x221E, 0x221E),
+    (0x222B, 0x222B),
+    (0x2248, 0x2248),
+    (0x2260, 0x2260),
+    (0x2264, 0x2265),
+    (0x2297, 0x2297),
+    (0x229E, 0x229F),
+    (0x2303, 0x2303),
+    (0x2305, 0x2305),
+    (0x2318, 0x2318),
+    (0x2325, 0x2328),
+    (0x232B, 0x232B),
+    (0x2387, 0x2387),
+    (0x23CE, 0x23CF),
+    (0x2423, 0x2423),
+    (0x2460, 0x2468),
+    (0x2593, 0x2593),
+    (0x25A0, 0x25A3),
+    (0x25AA, 0x25AB),
+    (0x25B2, 0x25B3),
+    (0x25B6, 0x25B7),
+    (0x25BA, 0x25BD),
+    (0x25C0, 0x25C1),
+    (0x25C4, 0x25C7),
+    (0x25CA, 0x25CB),
+    (0x25CE, 0x25CF),
+    (0x25D1, 0x25D1),
+    (0x25D4, 0x25D5),
+    (0x25E6, 0x25E6),
+    (0x25EF, 0x25EF),
+    (0x25FB, 0x25FE),
+    (0x2600, 0x2606),
+    (0x2609, 0x2609),
+    (0x260E, 0x260E),
+    (0x2610, 0x2611),
+    (0x2614, 0x2615),
+    (0x2618, 0x2618),
+    (0x261C, 0x2620),
+    (0x2622, 0x2630),
+    (0x2638, 0x263A),
+    (0x263C, 0x263C),
+    (0x2640, 0x2640),
+    (0x2642, 0x2642),
+    (0x2648, 0x2661),
+    (0x2663, 0x2663),
+    (0x2665, 0x2666),
+    (0x2668, 0x266C),
+    (0x267B, 0x267B),
+    (0x267E, 0x267F),
+    (0x2690, 0x2696),
+    (0x2698, 0x2699),
+    (0x269B, 0x269C),
+    (0x26A0, 0x26A4),
+    (0x26A6, 0x26A7),
+    (0x26AA, 0x26AB),
+    (0x26B0, 0x26B0),
+    (0x26C3, 0x26C3),
+    (0x2702, 0x2702),
+    (0x2706, 0x2709),
+    (0x270C, 0x270C),
+    (0x270F, 0x270F),
+    (0x2712, 0x2714),
+    (0x2716, 0x2717),
+    (0x271A, 0x271A),
+    (0x271D, 0x271D),
+    (0x271F, 0x2721),
+    (0x272A, 0x272A),
+    (0x2731, 0x2731),
+    (0x2733, 0x2734),
+    (0x273F, 0x2740),
+    (0x2744, 0x2744),
+    (0x2747, 0x2747),
+    (0x2756, 0x2756),
+    (0x2764, 0x2765),
+    (0x2780, 0x2788),
+    (0x27A1, 0x27A1),
+    (0x27F2, 0x27F3),
+    (0x27F5, 0x27FA),
+    (0x2B05, 0x2B0D),
+    (0x2B12, 0x2B13),
+    (0x2B1F, 0x2B1F),
+    (0x2B23, 0x2B23),
+    (0x2C7C, 0x2C7C),
+    (0x2C7F, 0x2C7F),
+    (0x2E18, 0x2E18),
+    (0xA7FF, 0xA7FF),
+    (0xF000, 0xF002),
+    (0xFB00, 0xFB04),
+    (0xFE20, 0xFE23),
+    (0xFEFF, 0xFEFF),
+    (0x1F0A1, 0x1F0A1),
+    (0x1F0B1, 0x1F0B1),
+    (0x1F0C1, 0x1F0C1),
+    (0x1F0CF, 0x1F0CF),
+    (0x1F0D1, 0x1F0D1),
+    (0x1F311, 0x1F318),
+    (0x1F42D, 0x1F42E),
+    (0x1F431, 0x1F431),
+    (0x1F435, 0x1F435),
+    (0x1F600, 0x1F623),
+    (0x1F625, 0x1F62B),
+    (0x1F62D, 0x1F640),
+];
+
+/// Whether both the viewer and the PNG font draw `c`.
+pub fn drawable(c: char) -> bool {
+    let u = c as u32;
+    if c == '\n' || c == '\t' {
+        return true;
+    }
+    DRAWABLE
+        .binary_search_by(|&(a, b)| {
+            if u < a {
+                std::cmp::Ordering::Greater
+            } else if u > b {
+                std::cmp::Ordering::Less
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        })
+        .is_ok()
+}
+
+/// The characters of `s` that a renderer cannot draw.
+pub fn undrawable(s: &str) -> Vec<char> {
+    let mut v: Vec<char> = s.chars().filter(|c| !drawable(*c)).collect();
+    v.dedup();
+    v
+}
+
+/// `s` with every character a renderer cannot draw replaced: known notation by a drawable
+/// equivalent (`∠` → `arg `, `∈` → ` in `, a combining bar or dot dropped), anything else
+/// by `?`. Text the project writes needs no replacement (a test checks every figure);
+/// this protects labels that come from a user's files.
+pub fn drawable_text(s: &str) -> String {
+    if s.chars().all(drawable) {
+        return s.to_string();
+    }
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            c if drawable(c) => out.push(c),
+            '\u{2220}' => out.push_str("arg "),
+            '\u{2208}' => out.push_str(" in "),
+            '\u{1D40}' | '\u{22A4}' => out.push('T'),
+            '\u{2225}' => out.push('‖'),
+            '\u{0300}'..='\u{036F}' => {}
+            _ => out.push('?'),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_sorted_and_disjoint() {
+        for w in DRAWABLE.windows(2) {
+            assert!(w[0].0 <= w[0].1 && w[0].1 < w[1].0, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn notation_of_the_documents_is_drawable() {
+        for s in [
+            "σ₁(G) dB re 1 m/(N·m)",
+            "ω_b = 30 rad/s",
+            "ζ ≥ 0, |det| ≤ 1, Ĝ⁻¹G − I, ±90°, √(R/U), π, ∞, ×, ○",
+            "log₁₀ ω",
+        ] {
+            assert!(undrawable(s).is_empty(), "{s}: {:?}", undrawable(s));
+        }
+        assert_eq!(undrawable("∠L ∈ ℝ"), vec!['∠', '∈', 'ℝ']);
+        assert_eq!(drawable_text("∠L"), "arg L");
+        assert_eq!(drawable_text("σ\u{0304}"), "σ");
+    }
+}
