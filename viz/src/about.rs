@@ -73,12 +73,21 @@ fn array_table(a: &[Value]) -> String {
     let mut s = String::new();
     // Many fields: the scalar ones that identify a row first (`mode`, `parameter`, …), at
     // most four; the rest is in the JSON.
-    let scalar = |k: &String| {
-        a.iter()
-            .all(|v| v.get(k).is_none_or(|x| !x.is_array() && !x.is_object()))
+    let inline = |x: &Value| match x {
+        Value::Object(_) => false,
+        Value::Array(v) => v.len() <= 6 && v.iter().all(|y| !y.is_array() && !y.is_object()),
+        _ => true,
     };
+    let scalar = |k: &String| a.iter().all(|v| v.get(k).is_none_or(inline));
     let mut shown: Vec<String> = keys.iter().filter(|k| scalar(k)).cloned().collect();
-    shown.sort_by_key(|k| !matches!(k.as_str(), "mode" | "parameter" | "id" | "report" | "q"));
+    let rank = |k: &str| match k {
+        "mode" | "parameter" | "id" | "q" => 0,
+        "report" => 1,
+        k if k.starts_with("printed") => 2,
+        k if k.starts_with("acoss") => 3,
+        _ => 4,
+    };
+    shown.sort_by_key(|k| rank(k));
     let trimmed = shown.len() > 4 || shown.len() < keys.len();
     shown.truncate(4);
     let keys = shown;

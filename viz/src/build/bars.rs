@@ -1,11 +1,10 @@
 //! Bar charts: one bar per category and series, grouped; values read on hover.
 
-use super::frame::{AxisPlan, LegendEntry, RightExtra, Sample, frame};
+use super::frame::{AxisPlan, FrameOpts, LegendEntry, Sample, frame};
 use super::{hover_value, slug_of};
 use crate::axis::{extent, nice_range};
 use crate::scene::{DataItem, FrameItem, Plot2D};
 use crate::style::{INK, color};
-use crate::text::label_box;
 use acoss_analyses::plot::{BarPanel, BarPlot, Quantity, Scale};
 
 fn y_axis(p: &BarPanel) -> AxisPlan {
@@ -76,8 +75,7 @@ fn panel_view(b: &BarPlot, p: &BarPanel, cell: (f32, f32), prefix: &str) -> Plot
         x,
         y,
         &legend,
-        false,
-        RightExtra::None,
+        FrameOpts::default(),
     );
     let (xa, ya) = (f.x.clone(), f.y.clone());
     let ns = p.series.len().max(1);
@@ -141,38 +139,6 @@ fn panel_view(b: &BarPlot, p: &BarPanel, cell: (f32, f32), prefix: &str) -> Plot
         ink: INK,
         order: 40.0,
     });
-    let mut guide_strips = Vec::new();
-    let mut guide_labels = Vec::new();
-    for g in &p.guides {
-        let c = ya.coord(g.at);
-        if !(c >= ya.range.0 && c <= ya.range.1) {
-            continue;
-        }
-        let a = f.view.map.apply([xa.range.0, c]);
-        let bb = f.view.map.apply([xa.range.1, c]);
-        for s in super::geom::dash_polyline(&[a, bb], 6.0, 4.0) {
-            guide_strips.push(s.iter().map(|q| f.view.map.invert(*q)).collect::<Vec<_>>());
-        }
-        let lw = label_box(&g.label).0;
-        let region = f.view.plot;
-        if let Some(pl) = f.placer.near((bb[0] - lw / 2.0 - 6.0, a[1]), &g.label, &region) {
-            guide_labels.push(pl);
-        }
-    }
-    if !guide_strips.is_empty() {
-        f.view.data.push(DataItem::Lines {
-            leaf: "guides/lines".into(),
-            strips: guide_strips,
-            color: [60, 60, 60, 255],
-            width: 1.2,
-            order: 5.0,
-        });
-        f.view.frame.push(FrameItem::Labels {
-            leaf: "guides/labels".into(),
-            labels: guide_labels,
-            ink: INK,
-            order: 41.0,
-        });
-    }
+    super::lines::guides(&mut f.view, &mut f.placer, &[], &p.guides, &xa, &ya);
     f.view
 }

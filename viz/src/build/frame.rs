@@ -111,6 +111,41 @@ pub enum RightExtra {
     ColorBar,
 }
 
+/// Options of a frame beyond its axes.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameOpts {
+    /// One unit on both axes (complex planes).
+    pub equal: bool,
+    /// What else sits right of the plot.
+    pub extra: RightExtra,
+    /// Left margin at least this wide (to align stacked panels).
+    pub min_left: f32,
+    /// Legend at least this wide (to align stacked panels).
+    pub min_legend_w: f32,
+}
+
+impl Default for FrameOpts {
+    fn default() -> Self {
+        FrameOpts {
+            equal: false,
+            extra: RightExtra::None,
+            min_left: 0.0,
+            min_legend_w: 0.0,
+        }
+    }
+}
+
+/// The left margin the y tick labels of `y` need in a frame `h` high.
+pub fn left_margin(y: &AxisPlan, h: f32) -> f32 {
+    let (yt, _) = y.ticks(h, |_| LABEL_H);
+    yt.iter().map(|(_, l)| label_box(l).0).fold(30.0, f32::max) + 12.0
+}
+
+/// Height left for the plot of a cell (top and bottom margins, no legend rows).
+pub fn plot_height(cell: (f32, f32)) -> f32 {
+    (cell.1 - TOP - BOTTOM).max(60.0)
+}
+
 /// A laid-out, decorated, empty view and the placer holding its labels.
 pub struct Framed {
     /// The view (items to be added).
@@ -127,7 +162,6 @@ pub struct Framed {
 
 /// Lays out a view in a `cell` (frame units): margins from the tick labels and legend,
 /// equal scales on both axes if `equal`, grid, frame, ticks, titles and legend.
-#[allow(clippy::too_many_arguments)]
 pub fn frame(
     slug: &str,
     title: &str,
@@ -135,10 +169,13 @@ pub fn frame(
     mut x: AxisPlan,
     mut y: AxisPlan,
     legend: &[LegendEntry],
-    equal: bool,
-    extra: RightExtra,
+    opts: FrameOpts,
 ) -> Framed {
-    let legend_w = legend.iter().map(|e| text_width(&e.name)).fold(0.0, f32::max);
+    let FrameOpts { equal, extra, .. } = opts;
+    let legend_w = legend
+        .iter()
+        .map(|e| text_width(&e.name))
+        .fold(opts.min_legend_w, f32::max);
     // Narrow cells (planes side by side) put the legend under the plot, wide ones beside it.
     let below = !legend.is_empty() && cell.0 / cell.1 < 1.7;
     let mut right = if legend.is_empty() || below {
@@ -152,7 +189,7 @@ pub fn frame(
     // y tick labels decide the left margin; a first guess of the plot height is enough.
     let h_guess = (cell.1 - TOP - BOTTOM).max(60.0);
     let (yt, _) = y.ticks(h_guess, |_| LABEL_H);
-    let left = yt.iter().map(|(_, l)| label_box(l).0).fold(30.0, f32::max) + 12.0;
+    let left = (yt.iter().map(|(_, l)| label_box(l).0).fold(30.0, f32::max) + 12.0).max(opts.min_left);
     let mut w = (cell.0 - left - right).max(120.0);
     // Rows of the legend under the plot: entries side by side as far as the width allows.
     let legend_rows = if below {

@@ -1,6 +1,6 @@
 //! Line panels: curves over a shared x (Bode-like plots, slices, time histories).
 
-use super::frame::{AxisPlan, LegendEntry, RightExtra, Sample, frame};
+use super::frame::{AxisPlan, FrameOpts, LegendEntry, Sample, frame};
 use super::geom::styled;
 use super::{hover_value, slug_of};
 use crate::axis::{db_range, extent, nice_range};
@@ -169,79 +169,38 @@ fn curve_items(
     (lines, hp)
 }
 
-/// One view per panel of `l`, each laid out in its cell.
-pub fn views(l: &LinePlot, cells: &[(f32, f32)], prefix: &str) -> Vec<Plot2D> {
-    let xa = x_axis(l);
-    l.panels
-        .iter()
-        .zip(cells)
-        .map(|(p, &cell)| panel_view(l, p, cell, &xa, prefix))
-        .collect()
+/// Margins shared by the panels of a plot stacked in cells of `cell`, so that their x axes
+/// line up: the widest tick labels and the widest legend.
+pub fn align(l: &LinePlot, cell: (f32, f32)) -> FrameOpts {
+    let h = super::frame::plot_height(cell);
+    FrameOpts {
+        min_left: l
+            .panels
+            .iter()
+            .map(|p| super::frame::left_margin(&y_axis(p), h))
+            .fold(0.0, f32::max),
+        min_legend_w: l
+            .panels
+            .iter()
+            .flat_map(|p| p.curves.iter())
+            .map(|c| crate::text::text_width(&c.name))
+            .fold(0.0, f32::max),
+        ..FrameOpts::default()
+    }
 }
 
-fn panel_view(l: &LinePlot, p: &LinePanel, cell: (f32, f32), xa: &AxisPlan, prefix: &str) -> Plot2D {
+/// The view of panel `k` of `l` in its cell, with margins `opts` (see [`align`]).
+pub fn panel(l: &LinePlot, k: usize, cell: (f32, f32), prefix: &str, opts: FrameOpts) -> Plot2D {
+    panel_view(l, &l.panels[k], cell, &x_axis(l), prefix, opts)
+}
+
+fn panel_view(l: &LinePlot, p: &LinePanel, cell: (f32, f32), xa: &AxisPlan, prefix: &str, opts: FrameOpts) -> Plot2D {
     let slug = format!("{prefix}{}", slug_of(&p.name));
     let ya = y_axis(p);
-    let mut f = frame(
-        &slug,
-        &p.title,
-        cell,
-        xa.clone(),
-        ya,
-        &legend(p),
-        false,
-        RightExtra::None,
-    );
+    let mut f = frame(&slug, &p.title, cell, xa.clone(), ya, &legend(p), opts);
     let (x, y) = (f.x.clone(), f.y.clone());
     let region = f.view.plot;
-    let mut guide_strips = Vec::new();
-    let mut guide_labels = Vec::new();
-    for g in &p.x_guides {
-        let c = x.coord(g.at);
-        if !(c >= x.range.0 && c <= x.range.1) {
-            continue;
-        }
-        let top = f.view.map.apply([c, y.range.1]);
-        let bottom = f.view.map.apply([c, y.range.0]);
-        for s in super::geom::dash_polyline(&[top, bottom], 6.0, 4.0) {
-            guide_strips.push(s.iter().map(|q| f.view.map.invert(*q)).collect::<Vec<_>>());
-        }
-        if let Some(pl) = f.placer.near((top[0], LABEL_H + 12.0), &g.label, &region) {
-            guide_labels.push(pl);
-        }
-    }
-    for g in &p.y_guides {
-        let c = y.coord(g.at);
-        if !(c >= y.range.0 && c <= y.range.1) {
-            continue;
-        }
-        let a = f.view.map.apply([x.range.0, c]);
-        let b = f.view.map.apply([x.range.1, c]);
-        for s in super::geom::dash_polyline(&[a, b], 6.0, 4.0) {
-            guide_strips.push(s.iter().map(|q| f.view.map.invert(*q)).collect::<Vec<_>>());
-        }
-        let lw = crate::text::label_box(&g.label).0;
-        if let Some(pl) = f.placer.near((b[0] - lw / 2.0 - 6.0, a[1]), &g.label, &region) {
-            guide_labels.push(pl);
-        }
-    }
-    if !guide_strips.is_empty() {
-        f.view.data.push(DataItem::Lines {
-            leaf: "guides/lines".into(),
-            strips: guide_strips,
-            color: [60, 60, 60, 255],
-            width: 1.2,
-            order: 5.0,
-        });
-    }
-    if !guide_labels.is_empty() {
-        f.view.frame.push(FrameItem::Labels {
-            leaf: "guides/labels".into(),
-            labels: guide_labels,
-            ink: INK,
-            order: 41.0,
-        });
-    }
+    guides(&mut f.view, &mut f.placer, &p.x_guides, &p.y_guides, &x, &y);
     // Bands are drawn under everything; their labels are placed after the guides'.
     let widest = p
         .x_bands
@@ -416,5 +375,67 @@ fn series_view(l: &LinePlot, p: &LinePanel, x: &AxisPlan, y: &AxisPlan) -> Serie
         curves,
         y_range: y.range,
         t_range: x.range,
+    }
+}
+
+/// Reference lines at x values (vertical) and y values (horizontal), dashed, each labelled
+/// where the placer finds room.
+pub(super) fn guides(
+    view: &mut Plot2D,
+    placer: &mut crate::place::Placer,
+    x_guides: &[acoss_analyses::plot::Guide],
+    y_guides: &[acoss_analyses::plot::Guide],
+    x: &AxisPlan,
+    y: &AxisPlan,
+) {
+    let region = view.plot;
+    let map = view.map;
+    let mut guide_strips = Vec::new();
+    let mut guide_labels = Vec::new();
+    for g in x_guides {
+        let c = x.coord(g.at);
+        if !(c >= x.range.0 && c <= x.range.1) {
+            continue;
+        }
+        let top = map.apply([c, y.range.1]);
+        let bottom = map.apply([c, y.range.0]);
+        for s in super::geom::dash_polyline(&[top, bottom], 6.0, 4.0) {
+            guide_strips.push(s.iter().map(|q| map.invert(*q)).collect::<Vec<_>>());
+        }
+        if let Some(pl) = placer.near((top[0], LABEL_H + 12.0), &g.label, &region) {
+            guide_labels.push(pl);
+        }
+    }
+    for g in y_guides {
+        let c = y.coord(g.at);
+        if !(c >= y.range.0 && c <= y.range.1) {
+            continue;
+        }
+        let a = map.apply([x.range.0, c]);
+        let b = map.apply([x.range.1, c]);
+        for s in super::geom::dash_polyline(&[a, b], 6.0, 4.0) {
+            guide_strips.push(s.iter().map(|q| map.invert(*q)).collect::<Vec<_>>());
+        }
+        let lw = crate::text::label_box(&g.label).0;
+        if let Some(pl) = placer.near((b[0] - lw / 2.0 - 6.0, a[1]), &g.label, &region) {
+            guide_labels.push(pl);
+        }
+    }
+    if !guide_strips.is_empty() {
+        view.data.push(DataItem::Lines {
+            leaf: "guides/lines".into(),
+            strips: guide_strips,
+            color: [60, 60, 60, 255],
+            width: 1.2,
+            order: 5.0,
+        });
+    }
+    if !guide_labels.is_empty() {
+        view.frame.push(FrameItem::Labels {
+            leaf: "guides/labels".into(),
+            labels: guide_labels,
+            ink: INK,
+            order: 41.0,
+        });
     }
 }

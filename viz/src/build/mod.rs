@@ -182,13 +182,7 @@ pub fn scene(meta: &Meta, fig: &FigureData, record: &Value) -> Result<Scene, Str
         for r in reqs {
             let prefix = if multi { format!("r{}_", pi + 1) } else { String::new() };
             let v = match r {
-                Req::Line(l, k) => {
-                    let single = acoss_analyses::plot::LinePlot {
-                        panels: vec![l.panels[k].clone()],
-                        ..l.clone()
-                    };
-                    View::Plot(Box::new(lines::views(&single, &[cell], &prefix).remove(0)))
-                }
+                Req::Line(l, k) => View::Plot(Box::new(lines::panel(l, k, cell, &prefix, lines::align(l, cell)))),
                 Req::Plane(p) => View::Plot(Box::new(plane::view(p, cell, &prefix))),
                 Req::Heat(s) => View::Plot(Box::new(surface::heat_map(s, cell, &prefix))),
                 Req::Surf3D(s) => View::Space(Box::new(surface::surface_3d(s, &prefix))),

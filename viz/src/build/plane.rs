@@ -1,7 +1,7 @@
 //! Planes: pole–zero maps, det-plane contours, parameter planes. Coordinates are the
 //! data's (Re s, Im s, …); a complex plane has equal scales on both axes.
 
-use super::frame::{AxisPlan, LegendEntry, RightExtra, Sample, frame, glyph_strips};
+use super::frame::{AxisPlan, FrameOpts, LegendEntry, Sample, frame, glyph_strips};
 use super::geom::styled;
 use super::slug_of;
 use crate::axis::extent;
@@ -141,8 +141,10 @@ pub fn view(p: &PlanePanel, cell: (f32, f32), prefix: &str) -> Plot2D {
         x,
         y,
         &legend(p),
-        p.equal_aspect,
-        RightExtra::None,
+        FrameOpts {
+            equal: p.equal_aspect,
+            ..FrameOpts::default()
+        },
     );
     for (k, c) in p.curves.iter().enumerate() {
         let pts: Vec<[f32; 2]> = c.points.iter().map(|&(a, b)| f.view.map.apply([a, b])).collect();

@@ -1,6 +1,6 @@
 //! Fields over a grid: a 3-D surface (shape) and a heat map whose cells read the value.
 
-use super::frame::{AxisPlan, RightExtra, frame};
+use super::frame::{AxisPlan, FrameOpts, RightExtra, frame};
 use super::{hover_value, slug_of};
 use crate::axis::extent;
 use crate::scene::{DataItem, Eye, FrameItem, Item3D, Plot2D, Space3D};
@@ -85,21 +85,36 @@ pub fn surface_3d(s: &SurfacePlot, prefix: &str) -> Space3D {
         ],
         vec![[0.0, 0.0, 0.0], [0.0, 0.0, HEIGHT]],
     ];
-    // The two ends of each axis (the heat map beside it has the full scales).
+    // One label per axis with its span (the heat map beside it has the full scales).
     let mut tick_pos = Vec::new();
     let mut tick_lbl = Vec::new();
     let xv = |f: f64| {
         let v = x0 + f * (x1 - x0);
         if s.x_scale == Scale::Log10 { 10f64.powf(v) } else { v }
     };
-    tick_pos.push([0.0, -0.12, 0.0]);
-    tick_lbl.push(format!("{} = {}", s.x.label, short(xv(0.0), 5)));
-    tick_pos.push([1.0, -0.12, 0.0]);
-    tick_lbl.push(short(xv(1.0), 5));
-    tick_pos.push([1.12, 0.0, 0.0]);
-    tick_lbl.push(format!("{} = {}", s.y.label, short(y0, 4)));
-    tick_pos.push([1.12, 1.0, 0.0]);
-    tick_lbl.push(short(y1, 4));
+    let unit = |q: &acoss_analyses::plot::Quantity| {
+        if q.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", q.unit)
+        }
+    };
+    tick_pos.push([0.5, -0.16, 0.0]);
+    tick_lbl.push(format!(
+        "{}: {} → {}{}",
+        s.x.label,
+        short(xv(0.0), 5),
+        short(xv(1.0), 5),
+        unit(&s.x)
+    ));
+    tick_pos.push([1.25, 0.5, 0.0]);
+    tick_lbl.push(format!(
+        "{}: {} → {}{}",
+        s.y.label,
+        short(y0, 4),
+        short(y1, 4),
+        unit(&s.y)
+    ));
     tick_pos.push([0.0, 1.0, HEIGHT + 0.08]);
     tick_lbl.push(match &s.shown {
         Some((q, _)) => format!("height: {}", q.title()),
@@ -157,8 +172,8 @@ pub fn surface_3d(s: &SurfacePlot, prefix: &str) -> Space3D {
         slug: format!("{prefix}{}_3d", slug_of(&s.name)),
         title: format!("{} (3-D)", s.title),
         eye: Eye {
-            position: [2.3, -1.6, 1.7],
-            target: [0.5, 0.5, 0.15],
+            position: [1.85, -1.25, 1.35],
+            target: [0.5, 0.5, 0.12],
             up: [0.0, 0.0, 1.0],
         },
         statics,
@@ -201,8 +216,10 @@ pub fn heat_map(s: &SurfacePlot, cell: (f32, f32), prefix: &str) -> Plot2D {
         x,
         y,
         &[],
-        false,
-        RightExtra::ColorBar,
+        FrameOpts {
+            extra: RightExtra::ColorBar,
+            ..FrameOpts::default()
+        },
     );
     let range = heat_range(&s.values);
     let mut values = vec![f32::NAN; nx * ny];
