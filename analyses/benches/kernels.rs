@@ -43,6 +43,21 @@ fn bench(c: &mut Criterion) {
     c.bench_function("lyap_n168", |b| {
         b.iter(|| black_box(lyap(black_box(&a168), black_box(&q168)).unwrap()))
     });
+    c.bench_function("schur_n168", |b| {
+        b.iter(|| black_box(acoss_analyses::linalg::schur::real_schur(black_box(a168.as_ref())).unwrap()))
+    });
+    let a1000 = stable(&mut rng, 1000);
+    let g = random(&mut rng, 1000, 1000);
+    let q1000 = &g * g.transpose();
+    let mut big = c.benchmark_group("n1000");
+    big.sample_size(10);
+    big.bench_function("schur_n1000", |b| {
+        b.iter(|| black_box(acoss_analyses::linalg::schur::real_schur(black_box(a1000.as_ref())).unwrap()))
+    });
+    big.bench_function("lyap_n1000", |b| {
+        b.iter(|| black_box(lyap(black_box(&a1000), black_box(&q1000)).unwrap()))
+    });
+    big.finish();
     let a48 = stable(&mut rng, 48);
     let b48 = random(&mut rng, 48, 3);
     let g = random(&mut rng, 48, 48);

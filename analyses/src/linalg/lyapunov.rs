@@ -268,6 +268,34 @@ fn solve_quasi_triangular(t: &RealSchur, s: &RealSchur, r: &mut Mat<f64>, kind: 
 pub struct SylvesterSolver {
     a: RealSchur,
     b: RealSchur,
+    /// Both coefficients are the same matrix (a Lyapunov or Stein equation).
+    lyapunov: bool,
+}
+
+/// $M S M^\mathsf{T}$ for a symmetric $S$: the product $W = MS$ in full, then only the
+/// lower triangle of $W M^\mathsf{T}$, mirrored.
+fn congruence_lower(m: faer::MatRef<'_, f64>, s: faer::MatRef<'_, f64>) -> Mat<f64> {
+    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+    let n = m.nrows();
+    let w = m * s;
+    let mut out = Mat::<f64>::zeros(n, n);
+    matmul(
+        out.as_mut(),
+        BlockStructure::TriangularLower,
+        faer::Accum::Replace,
+        w.as_ref(),
+        BlockStructure::Rectangular,
+        m.transpose(),
+        BlockStructure::Rectangular,
+        1.0,
+        faer::Par::Seq,
+    );
+    for j in 0..n {
+        for i in 0..j {
+            out[(i, j)] = out[(j, i)];
+        }
+    }
+    out
 }
 
 impl SylvesterSolver {
@@ -280,7 +308,11 @@ impl SylvesterSolver {
         check_finite("B", b)?;
         let sa = real_schur(a.as_ref()).map_err(|e| LinalgError::Schur("A", e))?;
         let sb = real_schur(b.as_ref()).map_err(|e| LinalgError::Schur("B", e))?;
-        Ok(SylvesterSolver { a: sa, b: sb })
+        Ok(SylvesterSolver {
+            a: sa,
+            b: sb,
+            lyapunov: false,
+        })
     }
 
     /// For Lyapunov equations: both coefficients are $A$.
@@ -288,7 +320,11 @@ impl SylvesterSolver {
         check_square("A", a)?;
         check_finite("A", a)?;
         let sa = real_schur(a.as_ref()).map_err(|e| LinalgError::Schur("A", e))?;
-        Ok(SylvesterSolver { b: sa.clone(), a: sa })
+        Ok(SylvesterSolver {
+            b: sa.clone(),
+            a: sa,
+            lyapunov: true,
+        })
     }
 
     fn check_c(&self, c: &Mat<f64>) -> Result<(), LinalgError> {
@@ -307,7 +343,14 @@ impl SylvesterSolver {
         self.check_c(c)?;
         let u = &self.a.z;
         let v = &self.b.z;
-        let mut r = u.transpose() * c * v;
+        // A Lyapunov equation with symmetric C: both congruences ZᵀCZ and ZX̃Zᵀ are
+        // symmetric, so only their lower triangles are computed (a quarter fewer flops).
+        let symmetric = self.lyapunov && is_symmetric(c);
+        let mut r = if symmetric {
+            congruence_lower(u.transpose(), c.as_ref())
+        } else {
+            u.transpose() * c * v
+        };
         if negate {
             r = -r;
         }
@@ -317,7 +360,12 @@ impl SylvesterSolver {
                 Kind::Discrete => "Stein operator (λ_i(A)·λ_j(B) ≈ 1)",
             },
         })?;
-        Ok(u * &r * v.transpose())
+        if symmetric {
+            symmetrize(&mut r);
+            Ok(congruence_lower(u.as_ref(), r.as_ref()))
+        } else {
+            Ok(u * &r * v.transpose())
+        }
     }
 
     /// Solves $AX + XB^\mathsf{T} + C = 0$.

@@ -253,9 +253,31 @@ fn lanv2(mut a: f64, mut b: f64, mut c: f64, mut d: f64) -> (f64, f64, f64, f64,
     (a, b, c, d, cs, sn)
 }
 
+/// The QR sweep compiled for the running CPU (AVX2/FMA where available, via faer's `pulp`
+/// dispatch). Rust never contracts or reassociates floating-point operations, so the result
+/// is the same bit for bit on every CPU; only the vector width of the loops changes.
+struct Hqr<'a> {
+    h: &'a mut Mat<f64>,
+    z: &'a mut Mat<f64>,
+}
+
+impl pulp::WithSimd for Hqr<'_> {
+    type Output = Result<(), SchurError>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        hqr_inner(self.h, self.z)
+    }
+}
+
 /// Francis double-shift QR on an upper Hessenberg `h`, accumulating into `z`
 /// (LAPACK `DLAHQR` with WANTT = WANTZ = true).
 fn hqr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), SchurError> {
+    pulp::Arch::new().dispatch(Hqr { h, z })
+}
+
+#[inline(always)]
+fn hqr_inner(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), SchurError> {
     let n = h.nrows();
     let ulp = f64::EPSILON;
     let safmin = f64::MIN_POSITIVE;
@@ -412,40 +434,30 @@ fn hqr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), SchurError> {
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
+                    // Rows k..k+2 of columns k..n: three consecutive entries per column.
                     for j in k..n {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                        h[(k + 2, j)] -= sum * t3;
+                        let c = &mut h.col_as_slice_mut(j)[k..k + 3];
+                        let sum = c[0] + v2 * c[1] + v3 * c[2];
+                        c[0] -= sum * t1;
+                        c[1] -= sum * t2;
+                        c[2] -= sum * t3;
                     }
-                    for j in 0..=(k + 3).min(iu) {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                        h[(j, k + 2)] -= sum * t3;
-                    }
-                    for j in 0..n {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                        z[(j, k + 2)] -= sum * t3;
-                    }
+                    let rows = (k + 3).min(iu) + 1;
+                    let (c0, c1, c2) = cols3(h, k);
+                    reflect3(&mut c0[..rows], &mut c1[..rows], &mut c2[..rows], v2, v3, t1, t2, t3);
+                    let (z0, z1, z2) = cols3(z, k);
+                    reflect3(z0, z1, z2, v2, v3, t1, t2, t3);
                 } else if nr == 2 {
                     for j in k..n {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
+                        let c = &mut h.col_as_slice_mut(j)[k..k + 2];
+                        let sum = c[0] + v2 * c[1];
+                        c[0] -= sum * t1;
+                        c[1] -= sum * t2;
                     }
-                    for j in 0..=iu {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                    }
-                    for j in 0..n {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                    }
+                    let (c0, c1) = cols2(h, k);
+                    reflect2(&mut c0[..=iu], &mut c1[..=iu], v2, t1, t2);
+                    let (z0, z1) = cols2(z, k);
+                    reflect2(z0, z1, v2, t1, t2);
                 }
             }
         }
@@ -482,6 +494,57 @@ fn hqr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), SchurError> {
         i = l as isize - 1;
     }
     Ok(())
+}
+
+/// A one-column view as a slice.
+#[inline(always)]
+fn col_slice<'a>(x: faer::MatMut<'a, f64>) -> &'a mut [f64] {
+    x.col_mut(0)
+        .try_as_col_major_mut()
+        .expect("column-major storage")
+        .as_slice_mut()
+}
+
+/// Columns k, k+1, k+2 of `m` as slices (disjoint views of one matrix).
+#[inline(always)]
+fn cols3(m: &mut Mat<f64>, k: usize) -> (&mut [f64], &mut [f64], &mut [f64]) {
+    let (_, rest) = m.as_mut().split_at_col_mut(k);
+    let (a, rest) = rest.split_at_col_mut(1);
+    let (b, rest) = rest.split_at_col_mut(1);
+    let (c, _) = rest.split_at_col_mut(1);
+    (col_slice(a), col_slice(b), col_slice(c))
+}
+
+/// Columns k, k+1 of `m` as slices.
+#[inline(always)]
+fn cols2(m: &mut Mat<f64>, k: usize) -> (&mut [f64], &mut [f64]) {
+    let (_, rest) = m.as_mut().split_at_col_mut(k);
+    let (a, rest) = rest.split_at_col_mut(1);
+    let (b, _) = rest.split_at_col_mut(1);
+    (col_slice(a), col_slice(b))
+}
+
+/// Applies the reflector I − τ v vᵀ, v = [1, v2, v3], from the right to rows of three
+/// columns (τ·v given as t1, t2, t3).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn reflect3(c0: &mut [f64], c1: &mut [f64], c2: &mut [f64], v2: f64, v3: f64, t1: f64, t2: f64, t3: f64) {
+    for ((a, b), c) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let sum = *a + v2 * *b + v3 * *c;
+        *a -= sum * t1;
+        *b -= sum * t2;
+        *c -= sum * t3;
+    }
+}
+
+/// The two-column reflector of [`reflect3`].
+#[inline(always)]
+fn reflect2(c0: &mut [f64], c1: &mut [f64], v2: f64, t1: f64, t2: f64) {
+    for (a, b) in c0.iter_mut().zip(c1.iter_mut()) {
+        let sum = *a + v2 * *b;
+        *a -= sum * t1;
+        *b -= sum * t2;
+    }
 }
 
 #[cfg(test)]
