@@ -12,8 +12,10 @@
 //! * [`cases`] — the CASES on-orbit workflow: boom model, simulator, ERA, LQG.
 //! * [`control`] — loop analysis and LQG design of ACOSS-16 Section 6, the certified
 //!   Nyquist test.
+//! * [`records`] — measured records (CSV with a time column) for ERA and identification.
 //! * [`random`] — seeded normal deviates for the simulations.
 //! * [`printed`] — printed values of the source documents and comparisons with them.
+//! * [`synthetic`] — seeded synthetic modal models of any size (tests, benchmarks, examples).
 //! * [`plot`] — what a study plots: named series, quantities and roles (drawn by `acoss-viz`).
 #![forbid(unsafe_code)]
 
@@ -29,5 +31,7 @@ pub mod model;
 pub mod plot;
 pub mod printed;
 pub mod random;
+pub mod records;
 pub mod section3;
 pub mod studies;
+pub mod synthetic;

@@ -418,6 +418,19 @@ impl ModalModel {
         Self::from_raw(raw)
     }
 
+    /// The model as a TOML file of schema `acoss-modal-model/1` that [`ModalModel::parse`]
+    /// reads back to the same model.
+    pub fn to_toml_string(&self) -> String {
+        let mut table = match toml::Table::try_from(self) {
+            Ok(t) => t,
+            // A ModalModel is plain data (strings, finite numbers, arrays, tables): it always
+            // serialises; keep the function total anyway.
+            Err(e) => return format!("# cannot serialise model: {e}\n"),
+        };
+        table.insert("schema".into(), toml::Value::String("acoss-modal-model/1".into()));
+        toml::to_string(&table).unwrap_or_else(|e| format!("# cannot serialise model: {e}\n"))
+    }
+
     /// Parses a TOML model (the documented format).
     pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
         Self::parse(text, ModelFormat::Toml)

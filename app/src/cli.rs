@@ -1,6 +1,6 @@
 //! Command-line definitions (clap derive).
 
-use crate::context::AnalysisOptions;
+use crate::context::{AnalysisOptions, DiscretizationArg, OutputArg, TestSignalArg};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -24,8 +24,302 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Print a table (Markdown or CSV) to standard output.
     Table(TableArgs),
-    /// Inspect model files.
+    /// Inspect model files; write a synthetic model.
     Model(ModelArgs),
+    /// Singular values σ(G(jω)) of a model (writes <name>.rrd, .png, .csv, .json).
+    #[command(after_help = "Example (from a fresh checkout):\n  acoss sigma acoss2-advanced --out sigma-demo")]
+    Sigma(SigmaArgs),
+    /// Bode magnitude and phase of one channel G_oi(jω).
+    #[command(after_help = "Example:\n  acoss bode acoss2-advanced --input 3 --output z_11 --out bode-demo")]
+    Bode(BodeArgs),
+    /// Poles and transmission zeros of a model, with a controller's and the closed loop's.
+    #[command(
+        after_help = "Example:\n  acoss model synthetic --modes 12 --inputs 4 --outputs 4 --out m4.toml\n  acoss lqg m4.toml --bandwidth 5 --save-controller k4.toml --out lqg-demo\n  acoss pzmap m4.toml --controller k4.toml --out pz-demo"
+    )]
+    Pzmap(PzmapArgs),
+    /// Certified Nyquist test of det[I + KG] with a closed-loop eigenvalue cross-check.
+    #[command(
+        after_help = "Example:\n  acoss model synthetic --modes 12 --inputs 4 --outputs 4 --out m4.toml\n  acoss lqg m4.toml --bandwidth 5 --save-controller k4.toml --out lqg-demo\n  acoss nyquist m4.toml --controller k4.toml --out nyquist-demo"
+    )]
+    Nyquist(NyquistArgs),
+    /// LQG/LTR design of ACOSS-16 Section 6 on a model's reduced-order model.
+    #[command(after_help = "Example:\n  acoss lqg acoss2-advanced --view lqg --save-controller k.toml --out lqg-demo")]
+    Lqg(LqgArgs),
+    /// Predicted identification accuracy per mode (approximate or exact analysis).
+    #[command(
+        after_help = "Example:\n  acoss identifiability acoss2-baseline --t-id 300 --method exact --out ident-demo"
+    )]
+    Identifiability(IdentifiabilityArgs),
+    /// Expected-likelihood surface I*(ω, ζ) of one mode.
+    #[command(after_help = "Example:\n  acoss likelihood acoss2-advanced --mode 14 --points 41 --out likelihood-demo")]
+    Likelihood(LikelihoodArgs),
+    /// ERA on free-decay or impulse-response records (CSV: a time column, one column per channel).
+    #[command(after_help = "Example:\n  acoss era examples/era --out era-demo")]
+    Era(EraArgs),
+    /// Animated mode shapes of a structure file (schema acoss-structure-modes/1).
+    #[command(after_help = "Example:\n  acoss modes examples/truss.toml --out modes-demo")]
+    Modes(ModesArgs),
+}
+
+/// Where a verb writes its files.
+#[derive(Debug, Clone, Args)]
+pub struct VerbOut {
+    /// Output directory.
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
+    /// File stem of the outputs (default: the verb's name).
+    #[arg(long, value_name = "STEM")]
+    pub name: Option<String>,
+}
+
+/// A frequency grid.
+#[derive(Debug, Clone, Args)]
+pub struct GridArgs {
+    /// Lowest frequency in rad/s (default: a decade below the lowest mode).
+    #[arg(long = "omega-min", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub omega_min: Option<f64>,
+    /// Highest frequency in rad/s (default: a decade above the highest mode).
+    #[arg(long = "omega-max", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub omega_max: Option<f64>,
+    /// Number of log-spaced frequencies (the mode frequencies are added exactly).
+    #[arg(long, default_value_t = 2401, value_parser = clap::value_parser!(u32).range(16..=1_000_000))]
+    pub points: u32,
+}
+
+/// `acoss sigma`.
+#[derive(Debug, Args)]
+pub struct SigmaArgs {
+    /// Model file (TOML/JSON) or embedded id.
+    pub model: String,
+    /// Frequency grid.
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// `acoss bode`.
+#[derive(Debug, Args)]
+pub struct BodeArgs {
+    /// Model file (TOML/JSON) or embedded id.
+    pub model: String,
+    /// Input channel: 1-based index or name.
+    #[arg(long)]
+    pub input: String,
+    /// Output channel: 1-based index or name.
+    #[arg(long)]
+    pub output: String,
+    /// Frequency grid.
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// `acoss pzmap`.
+#[derive(Debug, Args)]
+pub struct PzmapArgs {
+    /// Model file (TOML/JSON) or embedded id.
+    pub model: String,
+    /// Controller file (state-space TOML/JSON, u = −Ky).
+    #[arg(long, value_name = "FILE")]
+    pub controller: Option<PathBuf>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// `acoss nyquist`.
+#[derive(Debug, Args)]
+pub struct NyquistArgs {
+    /// Model file (TOML/JSON) or embedded id.
+    pub model: String,
+    /// Controller file (state-space TOML/JSON, u = −Ky).
+    #[arg(long, value_name = "FILE")]
+    pub controller: PathBuf,
+    /// Multiply the controller by this factor.
+    #[arg(long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
+    pub gain_scale: Option<f64>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// Views of `acoss lqg`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LqgViewArg {
+    /// σ of the truth (Fig. 6-5 kind).
+    Truth,
+    /// σ of the ROM (Fig. 6-6).
+    Rom,
+    /// σ(Ĝ⁻¹G − I) (Fig. 6-7).
+    Perturbation,
+    /// σ(HΦB) target loop (Fig. 6-8).
+    Target,
+    /// LQ loop (Fig. 6-9).
+    Lq,
+    /// LQG loop after recovery against the LQ loop (Fig. 6-10).
+    Lqg,
+    /// σ(K) (Fig. 6-17).
+    Compensator,
+    /// σ(I + KG) with the truth (Fig. 6-18).
+    ReturnDifference,
+    /// σ(I + (KĜ)⁻¹) with the perturbation (Fig. 6-19).
+    InverseReturnDifference,
+}
+
+/// `acoss lqg`.
+#[derive(Debug, Args)]
+pub struct LqgArgs {
+    /// Model file (TOML/JSON) or embedded id: the truth (square, position outputs).
+    pub model: String,
+    /// Desired loop bandwidth in rad/s (Section 6 Step 1; default 30).
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub bandwidth: Option<f64>,
+    /// Recovery parameter q of the final design (default 1e9).
+    #[arg(long = "q", value_name = "Q", allow_negative_numbers = true)]
+    pub q: Option<f64>,
+    /// ROM frequency cutoff in rad/s (default 100).
+    #[arg(long = "rom-cutoff", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    pub rom_cutoff: Option<f64>,
+    /// Drop modes whose peak gain is below this fraction of the largest (default 2e-4).
+    #[arg(long = "rom-tol", value_name = "FRACTION", allow_negative_numbers = true)]
+    pub rom_tol: Option<f64>,
+    /// What to plot.
+    #[arg(long, value_enum, default_value_t = LqgViewArg::Lqg)]
+    pub view: LqgViewArg,
+    /// Write the compensator (state-space TOML, u = −Ky) to this file.
+    #[arg(long = "save-controller", value_name = "FILE")]
+    pub save_controller: Option<PathBuf>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// Identifiability method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IdentMethodArg {
+    /// One mode at a time (Table 5-4), with measurement and process noise.
+    Approximate,
+    /// All modes coupled (Table 6-4), measurement noise, against the approximate errors.
+    Exact,
+}
+
+/// `acoss identifiability`.
+#[derive(Debug, Args)]
+pub struct IdentifiabilityArgs {
+    /// Model file (TOML/JSON) or embedded id.
+    pub model: String,
+    /// Analysis.
+    #[arg(long, value_enum, default_value_t = IdentMethodArg::Approximate)]
+    pub method: IdentMethodArg,
+    /// The identification experiment.
+    #[command(flatten)]
+    pub noise: NoiseArgs,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// The identification experiment's options.
+#[derive(Debug, Clone, Args)]
+pub struct NoiseArgs {
+    /// Identification time T_ID in seconds (default 300).
+    #[arg(long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
+    pub t_id: Option<f64>,
+    /// Test signal (default ts1).
+    #[arg(long = "test-signal", value_enum)]
+    pub test_signal: Option<TestSignalArg>,
+    /// Measurement type (default position).
+    #[arg(long, value_enum)]
+    pub output: Option<OutputArg>,
+    /// Test-signal intensity U0 (default: Table 3-2's U1 or U2).
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub u0: Option<f64>,
+    /// Measurement-noise intensity R0 (default: Table 3-2's R1, R2, R3).
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub r0: Option<f64>,
+    /// Process-noise intensity W0 (default 0.01 U0).
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub w0: Option<f64>,
+}
+
+/// `acoss likelihood`.
+#[derive(Debug, Args)]
+pub struct LikelihoodArgs {
+    /// Model file (TOML/JSON) or embedded id: the truth.
+    pub model: String,
+    /// The mode swept (default 9 if the model has it, else its first mode).
+    #[arg(long, value_name = "ID")]
+    pub mode: Option<u32>,
+    /// Half-width of the ω sweep relative to the truth (default 0.015: ±1.5 %).
+    #[arg(long = "omega-span", value_name = "FRACTION", default_value_t = 0.015)]
+    pub omega_span: f64,
+    /// ζ sweep from this factor of the truth's ζ.
+    #[arg(long = "zeta-min", value_name = "FACTOR", default_value_t = 0.6)]
+    pub zeta_min: f64,
+    /// … to this factor.
+    #[arg(long = "zeta-max", value_name = "FACTOR", default_value_t = 1.5)]
+    pub zeta_max: f64,
+    /// Grid points per axis.
+    #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u32).range(3..=1001))]
+    pub points: u32,
+    /// Sample rate in Hz (default 200).
+    #[arg(long = "sample-rate", value_name = "HZ", allow_negative_numbers = true)]
+    pub sample_rate_hz: Option<f64>,
+    /// Process-noise intensity assumed by the Kalman filter (0 = no filter; default W0).
+    #[arg(long = "w0-filter", value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub w0_filter: Option<f64>,
+    /// Exact zero-order hold or the small-T forms (4-5a,b).
+    #[arg(long, value_enum)]
+    pub discretization: Option<DiscretizationArg>,
+    /// Identification time T_ID in seconds.
+    #[arg(long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
+    pub t_id: Option<f64>,
+    /// Test-signal intensity U0.
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub u0: Option<f64>,
+    /// Measurement-noise intensity R0.
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub r0: Option<f64>,
+    /// Truth process-noise intensity W0.
+    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    pub w0: Option<f64>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// `acoss era`.
+#[derive(Debug, Args)]
+pub struct EraArgs {
+    /// CSV records (one per input or test), or directories of them (every `*.csv`).
+    #[arg(required = true)]
+    pub data: Vec<PathBuf>,
+    /// Realisation order (even; default: the largest gap of the Hankel singular values).
+    #[arg(long)]
+    pub order: Option<usize>,
+    /// Largest order tried (stabilisation diagram, automatic order).
+    #[arg(long = "max-order", default_value_t = 40, value_parser = clap::value_parser!(u32).range(2..=400))]
+    pub max_order: u32,
+    /// Sample time in seconds, for records without a time column.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// `acoss modes`.
+#[derive(Debug, Args)]
+pub struct ModesArgs {
+    /// Structure file (schema acoss-structure-modes/1, see the README).
+    pub structure: PathBuf,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
 }
 
 /// `acoss list`.
@@ -108,4 +402,37 @@ pub enum ModelCommand {
         /// Path to a .toml/.json model file, or an embedded id (acoss2-advanced, acoss2-baseline).
         file: String,
     },
+    /// Write a seeded synthetic modal model (log-spaced modes, random b and c) as TOML.
+    ///
+    /// Example: `acoss model synthetic --modes 40 --inputs 4 --outputs 4 > m4x4.toml`
+    Synthetic(SyntheticArgs),
+}
+
+/// `acoss model synthetic`.
+#[derive(Debug, Args)]
+pub struct SyntheticArgs {
+    /// Number of modes.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub modes: u32,
+    /// Number of inputs (actuators).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub inputs: u32,
+    /// Number of outputs (sensors).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub outputs: u32,
+    /// Lowest modal frequency in rad/s.
+    #[arg(long = "omega-min", default_value_t = 1.0, value_name = "RAD_PER_S")]
+    pub omega_min: f64,
+    /// Highest modal frequency in rad/s.
+    #[arg(long = "omega-max", default_value_t = 100.0, value_name = "RAD_PER_S")]
+    pub omega_max: f64,
+    /// Damping ratio of every mode.
+    #[arg(long, default_value_t = 0.005)]
+    pub zeta: f64,
+    /// Seed of the random influence coefficients.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }

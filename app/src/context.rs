@@ -55,7 +55,8 @@ pub struct AnalysisOptions {
     /// Measurement type (default: the item's).
     #[arg(long, value_enum)]
     pub output: Option<OutputArg>,
-    /// Likelihood sweeps: the truth mode whose frequency and damping are swept (default 9).
+    /// Likelihood sweeps: the truth mode whose frequency and damping are swept (default 9,
+    /// the report's roll mode, or the model's first mode if it has no mode 9).
     #[arg(long = "mode", value_name = "ID")]
     pub sweep_mode: Option<u32>,
     /// Likelihood sweeps: sample rate in Hz (default 200, Table 3-2).
@@ -104,6 +105,140 @@ pub struct AnalysisOptions {
     /// identified modes (default 2e-4, about the paper's 5 % closed-loop damping).
     #[arg(long = "lqr-weight", value_name = "RHO", allow_negative_numbers = true)]
     pub lqr_weight: Option<f64>,
+}
+
+/// An option of `acoss run` / `acoss table`. Each catalogue preset lists the options it
+/// uses ([`crate::catalog::Preset::accepts`]); any other option given is refused, so an
+/// option never silently does nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Opt {
+    /// `--model`.
+    Model,
+    /// `--t-id`.
+    TId,
+    /// `--u0`.
+    U0,
+    /// `--r0`.
+    R0,
+    /// `--w0`.
+    W0,
+    /// `--test-signal`.
+    TestSignal,
+    /// `--output`.
+    Output,
+    /// `--mode`.
+    Mode,
+    /// `--sample-rate`.
+    SampleRate,
+    /// `--w0-filter`.
+    W0Filter,
+    /// `--discretization`.
+    Discretization,
+    /// `--bandwidth`.
+    Bandwidth,
+    /// `--q`.
+    Q,
+    /// `--rom-cutoff`.
+    RomCutoff,
+    /// `--rom-tol`.
+    RomTol,
+    /// `--rate-gain`.
+    RateGain,
+    /// `--baseline-loop`.
+    BaselineLoop,
+    /// `--gain-scale`.
+    GainScale,
+    /// `--seed`.
+    Seed,
+    /// `--era-order`.
+    EraOrder,
+    /// `--lqr-weight`.
+    LqrWeight,
+}
+
+impl Opt {
+    /// Every option, in `--help` order.
+    pub const ALL: [Opt; 21] = [
+        Opt::Model,
+        Opt::TId,
+        Opt::U0,
+        Opt::R0,
+        Opt::W0,
+        Opt::TestSignal,
+        Opt::Output,
+        Opt::Mode,
+        Opt::SampleRate,
+        Opt::W0Filter,
+        Opt::Discretization,
+        Opt::Bandwidth,
+        Opt::Q,
+        Opt::RomCutoff,
+        Opt::RomTol,
+        Opt::RateGain,
+        Opt::BaselineLoop,
+        Opt::GainScale,
+        Opt::Seed,
+        Opt::EraOrder,
+        Opt::LqrWeight,
+    ];
+    /// The identification-experiment options (test signal, noise intensities, T_ID).
+    pub const NOISE: [Opt; 6] = [Opt::TId, Opt::U0, Opt::R0, Opt::W0, Opt::TestSignal, Opt::Output];
+    /// The LQG design options of Section 6.
+    pub const LQG: [Opt; 4] = [Opt::Bandwidth, Opt::Q, Opt::RomCutoff, Opt::RomTol];
+
+    /// The flag as typed.
+    pub fn flag(self) -> &'static str {
+        match self {
+            Opt::Model => "--model",
+            Opt::TId => "--t-id",
+            Opt::U0 => "--u0",
+            Opt::R0 => "--r0",
+            Opt::W0 => "--w0",
+            Opt::TestSignal => "--test-signal",
+            Opt::Output => "--output",
+            Opt::Mode => "--mode",
+            Opt::SampleRate => "--sample-rate",
+            Opt::W0Filter => "--w0-filter",
+            Opt::Discretization => "--discretization",
+            Opt::Bandwidth => "--bandwidth",
+            Opt::Q => "--q",
+            Opt::RomCutoff => "--rom-cutoff",
+            Opt::RomTol => "--rom-tol",
+            Opt::RateGain => "--rate-gain",
+            Opt::BaselineLoop => "--baseline-loop",
+            Opt::GainScale => "--gain-scale",
+            Opt::Seed => "--seed",
+            Opt::EraOrder => "--era-order",
+            Opt::LqrWeight => "--lqr-weight",
+        }
+    }
+
+    /// Whether the option was given.
+    pub fn given(self, o: &AnalysisOptions) -> bool {
+        match self {
+            Opt::Model => o.model.is_some(),
+            Opt::TId => o.t_id.is_some(),
+            Opt::U0 => o.u0.is_some(),
+            Opt::R0 => o.r0.is_some(),
+            Opt::W0 => o.w0.is_some(),
+            Opt::TestSignal => o.test_signal.is_some(),
+            Opt::Output => o.output.is_some(),
+            Opt::Mode => o.sweep_mode.is_some(),
+            Opt::SampleRate => o.sample_rate_hz.is_some(),
+            Opt::W0Filter => o.w0_filter.is_some(),
+            Opt::Discretization => o.discretization.is_some(),
+            Opt::Bandwidth => o.bandwidth.is_some(),
+            Opt::Q => o.q.is_some(),
+            Opt::RomCutoff => o.rom_cutoff.is_some(),
+            Opt::RomTol => o.rom_tol.is_some(),
+            Opt::RateGain => o.rate_gain.is_some(),
+            Opt::BaselineLoop => o.baseline_loop.is_some(),
+            Opt::GainScale => o.gain_scale.is_some(),
+            Opt::Seed => o.seed.is_some(),
+            Opt::EraOrder => o.era_order.is_some(),
+            Opt::LqrWeight => o.lqr_weight.is_some(),
+        }
+    }
 }
 
 /// The baseline loop of `nyquist-baseline`.

@@ -74,5 +74,14 @@ pub fn run(cli: cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Reproduce(a) => cmd::reproduce::run(a, out),
         cli::Command::Table(a) => cmd::table::run(a, out),
         cli::Command::Model(a) => cmd::model::run(a, out),
+        cli::Command::Sigma(a) => cmd::verbs::sigma(a, out),
+        cli::Command::Bode(a) => cmd::verbs::bode(a, out),
+        cli::Command::Pzmap(a) => cmd::verbs::pzmap(a, out),
+        cli::Command::Nyquist(a) => cmd::verbs::nyquist(a, out),
+        cli::Command::Lqg(a) => cmd::verbs::lqg(a, out),
+        cli::Command::Identifiability(a) => cmd::verbs::identifiability(a, out),
+        cli::Command::Likelihood(a) => cmd::verbs::likelihood(a, out),
+        cli::Command::Era(a) => cmd::verbs::era(a, out),
+        cli::Command::Modes(a) => cmd::verbs::modes(a, out),
     }
 }

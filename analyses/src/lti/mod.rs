@@ -2,6 +2,7 @@
 //! Kalman gains.
 
 pub mod discretize;
+pub mod file;
 pub mod lqg;
 pub mod ss;
 pub mod zeros;

@@ -157,7 +157,11 @@ pub struct ControlRecord {
 }
 
 fn describe(reproduces: &str, what: &str, a: Option<&Advanced>) -> String {
-    let mut d = format!("Reproduces **{reproduces}** (seed `000_ad7e87b8273fd773.txt`, Section 6): {what}\n\n");
+    let mut d = super::opening(
+        reproduces,
+        &format!(" (seed `000_ad7e87b8273fd773.txt`, Section 6): {what}\n\n"),
+        &format!("{}\n\n", capitalised(what)),
+    );
     if let Some(a) = a {
         d.push_str(&format!(
             "**Truth:** `{}` ({}, {} modes). **ROM:** modes {:?} ({} states; cutoff {} rad/s, relative peak gain ≥ {:e}). **Design:** bandwidth {} rad/s, h = {}, q = {}; the recovery sweep {}.\n\n",
@@ -174,8 +178,17 @@ fn describe(reproduces: &str, what: &str, a: Option<&Advanced>) -> String {
             a.d.stopped
         ));
     }
-    d.push_str(&format!("**Differs from the report:** {DIFFERS}\n"));
+    d.push_str(&super::differs_md(reproduces, DIFFERS));
     d
+}
+
+/// `what` with its first letter in upper case.
+fn capitalised(what: &str) -> String {
+    let mut c = what.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
 }
 
 fn db_curves(prefix: &str, csv: &str, sig: &[Vec<f64>], k0: usize, dash: Dash) -> Vec<Curve> {
@@ -322,7 +335,7 @@ pub fn baseline_loop(
                 {"report": "favorable phase characteristics of these loops (-90 deg < phi < 90 deg)", "acoss_rate_loop_phase_range_deg": [lr.phase_range_deg.0, lr.phase_range_deg.1]},
                 {"report": "theoretical stability margins of ±∞ dB gain margin and ±90 deg phase margin", "acoss_gain_margin": lr.gain_margin_db.map_or(json!("infinite"), |g| json!(g)), "acoss_phase_margin_deg": lr.phase_margin_deg},
             ]),
-            differs_from_report: DIFFERS.into(),
+            differs_from_report: super::differs_field(reproduces, DIFFERS),
             extra,
         },
         figure: log_plot(&omega, vec![mag, phase]),
@@ -618,7 +631,7 @@ pub fn lqg_sigma(reproduces: &str, a: &Advanced, view: LqgView) -> Result<Figure
             inputs: inputs_json(a),
             headline,
             comparison: json!(report_statement(view)),
-            differs_from_report: DIFFERS.into(),
+            differs_from_report: super::differs_field(reproduces, DIFFERS),
             extra: serde_json::Map::new(),
         },
         figure: log_plot(&omega, vec![panel]),
@@ -663,7 +676,15 @@ pub fn pz_hover(kind: &str, z: c64, model: Option<&ModalModel>) -> String {
     s
 }
 
-fn set(name: &str, csv: &str, v: &[c64], glyph: Glyph, tone: Tone, kind: &str, model: Option<&ModalModel>) -> PointSet {
+pub(crate) fn set(
+    name: &str,
+    csv: &str,
+    v: &[c64],
+    glyph: Glyph,
+    tone: Tone,
+    kind: &str,
+    model: Option<&ModalModel>,
+) -> PointSet {
     PointSet {
         name: name.into(),
         csv: csv.into(),
@@ -682,7 +703,7 @@ fn set(name: &str, csv: &str, v: &[c64], glyph: Glyph, tone: Tone, kind: &str, m
 
 /// A view window covering the points with |s| ≤ `r_max` (the report plots "a subset …
 /// with smallest magnitude"), the imaginary axis always included.
-fn window(sets: &[&[c64]], r_max: f64) -> ((f64, f64), (f64, f64)) {
+pub(crate) fn window(sets: &[&[c64]], r_max: f64) -> ((f64, f64), (f64, f64)) {
     let all: Vec<c64> = sets
         .iter()
         .flat_map(|s| s.iter())
@@ -701,7 +722,7 @@ fn window(sets: &[&[c64]], r_max: f64) -> ((f64, f64), (f64, f64)) {
 }
 
 /// The s-plane quantities.
-fn s_axes() -> (Quantity, Quantity) {
+pub(crate) fn s_axes() -> (Quantity, Quantity) {
     (
         Quantity::new("Re s", "1/s", "re_per_s"),
         Quantity::new("Im s", "rad/s", "im_rad_per_s"),
@@ -930,7 +951,7 @@ pub fn pz_map(reproduces: &str, a: &Advanced, view: PzView) -> Result<FigureStud
                 PzView::EstimatorPoles =>
                     "report: the estimator poles approach the transmission zeros as q → ∞, or their left half-plane mirror images for nonminimum-phase zeros",
             }),
-            differs_from_report: DIFFERS.into(),
+            differs_from_report: super::differs_field(reproduces, DIFFERS),
             extra: serde_json::Map::new(),
         },
         figure: FigureData::single(Part::Plane(panel)),
@@ -1102,7 +1123,7 @@ pub fn nyquist_study(reproduces: &str, lut: &LoopUnderTest) -> Result<FigureStud
             comparison: json!(
                 "report (84-mode truth + 48-state compensator): one counterclockwise encirclement for j0+ < jω < ∞, two clockwise for the rigid-body indentation, no net encirclements: stable"
             ),
-            differs_from_report: DIFFERS.into(),
+            differs_from_report: super::differs_field(reproduces, DIFFERS),
             extra,
         },
         figure,
@@ -1112,7 +1133,8 @@ pub fn nyquist_study(reproduces: &str, lut: &LoopUnderTest) -> Result<FigureStud
 fn nyquist_about(reproduces: &str, r: &NyquistResult, e: &EigenCheck, lut: &LoopUnderTest) -> String {
     let verdict = |s: bool| if s { "stable" } else { "unstable" };
     format!(
-        "Reproduces **{reproduces}** in kind: the multivariable Nyquist test for {}.\n\n**Count:** N = {} counterclockwise encirclements of the origin (axis {:+.3}, indentations {:+.3}, arc {:+.3} turns), P = {} open-loop unstable poles of K and G ⇒ Z = P − N = {} closed-loop poles in the right half-plane: **{}**. Certified with {} evaluations of det (argument steps < π/32); |det| came closest to zero, {}, at ω = {} rad/s.\n\n**Cross-check:** the {}-state closed-loop matrix has max Re λ = {}, {} eigenvalue(s) in the right half-plane and {} on the imaginary axis: **{}**.\n\nPanels: the contour in true (Re det, Im det) near the critical region (equal scales, |det| = 1 a circle); the whole contour with radius log₁₀(1 + |det|) (a compressed map: every decade adds about 1); a linear zoom at the origin; cumulative winding and |det| along the axis. Hover a contour sample for det and s.\n\n**Differs from the report:** {DIFFERS}\n",
+        "{}the multivariable Nyquist test for {}.\n\n**Count:** N = {} counterclockwise encirclements of the origin (axis {:+.3}, indentations {:+.3}, arc {:+.3} turns), P = {} open-loop unstable poles of K and G ⇒ Z = P − N = {} closed-loop poles in the right half-plane: **{}**. Certified with {} evaluations of det (argument steps < π/32); |det| came closest to zero, {}, at ω = {} rad/s.\n\n**Cross-check:** the {}-state closed-loop matrix has max Re λ = {}, {} eigenvalue(s) in the right half-plane and {} on the imaginary axis: **{}**.\n\nPanels: the contour in true (Re det, Im det) near the critical region (equal scales, |det| = 1 a circle); the whole contour with radius log₁₀(1 + |det|) (a compressed map: every decade adds about 1); a linear zoom at the origin; cumulative winding and |det| along the axis. Hover a contour sample for det and s.\n{}",
+        super::opening(reproduces, " in kind: ", "The test: "),
         lut.what,
         r.encirclements,
         r.turns_axis,
@@ -1135,6 +1157,7 @@ fn nyquist_about(reproduces: &str, r: &NyquistResult, e: &EigenCheck, lut: &Loop
         } else {
             "stable"
         },
+        super::differs_md(reproduces, DIFFERS),
     )
 }
 
@@ -1521,7 +1544,7 @@ pub fn ident_stability(
             comparison: json!(
                 "report (Section 6): the compensator's notches indicate the need for very accurate identification for non-ILAS designs"
             ),
-            differs_from_report: DIFFERS.into(),
+            differs_from_report: super::differs_field(reproduces, DIFFERS),
             extra: serde_json::Map::new(),
         },
         figure: log_plot(&omega, vec![add, mult]),

@@ -958,3 +958,130 @@ pub fn baseline_times(lm: &SourcedModel) -> Result<Value, IdentError> {
         {"report": "mode 10, all axes (Table 6-2): ≈ 112 s", "printed_s": 112.0, "acoss_s": time_for(tf(&all, 10), 1.0, 1.0)},
     ]))
 }
+
+/// Exact (all modes coupled, the Table 6-4 method) against approximate (one mode at a
+/// time, Table 5-4) relative 1σ errors due to measurement noise, per mode of the user's
+/// model, as bars. The exact errors come from the expected-likelihood Hessian of every
+/// parameter ([`tables::exact_mode_errors`], with the Section 5 substitution for other
+/// test signals and sensors); the approximate ones ignore the coupling of neighbouring
+/// modes, so a ratio far from 1 marks modes that cannot be identified one at a time.
+pub fn exact_error_chart(lm: &SourcedModel, setup: &NoiseSetup) -> Result<FigureStudy<Value>, IdentError> {
+    let model = &lm.model;
+    let structure = Structure::of(model);
+    let exact = tables::exact_mode_errors(model, setup)?;
+    let mut approx = approximate_errors(model, setup)?;
+    approx.sort_by(|a, b| a.omega_rad_per_s.total_cmp(&b.omega_rad_per_s));
+    type Group = (&'static str, &'static str, fn(ParamKind) -> bool);
+    let groups: Vec<Group> = vec![
+        ("w2", "ω²", |k| k == ParamKind::Omega2),
+        ("2zw", "2ζω", |k| k == ParamKind::TwoZetaOmega),
+        ("b", "b (largest element)", |k| {
+            matches!(k, ParamKind::B(_) | ParamKind::Cb)
+        }),
+        ("c", "c (largest element)", |k| matches!(k, ParamKind::C(_))),
+    ];
+    let groups: Vec<_> = groups
+        .into_iter()
+        .filter(|g| structure == Structure::NonIlas || g.0 != "c")
+        .collect();
+    let mut panels = Vec::new();
+    let mut rows = Vec::new();
+    let mut worst_ratio = (1.0f64, 0u32, "");
+    for (gname, glabel, sel) in &groups {
+        let mut ex_v = Vec::new();
+        let mut ap_v = Vec::new();
+        for a in &approx {
+            let m = model
+                .mode(a.mode)
+                .ok_or_else(|| IdentError::InvalidModel(format!("mode {} missing", a.mode)))?;
+            let ap = a
+                .params
+                .iter()
+                .filter(|p| sel(p.kind))
+                .map(|p| p.rel.r)
+                .fold(0.0, f64::max);
+            let ex = exact
+                .get(&a.mode)
+                .map(|list| {
+                    list.iter()
+                        .filter(|(k, _, _)| sel(*k))
+                        .map(|(k, nominal, abs)| {
+                            let norm = match k {
+                                ParamKind::Omega2 | ParamKind::TwoZetaOmega | ParamKind::Cb => nominal.abs(),
+                                ParamKind::B(_) => m.b_norm(),
+                                ParamKind::C(_) => m.c_norm(),
+                            };
+                            if norm > 0.0 { abs / norm } else { 0.0 }
+                        })
+                        .fold(0.0, f64::max)
+                })
+                .unwrap_or(0.0);
+            if ap > 0.0 && ex > 0.0 {
+                let ratio = ex / ap;
+                if (ratio.ln()).abs() > worst_ratio.0.ln().abs() {
+                    worst_ratio = (ratio, a.mode, glabel);
+                }
+            }
+            rows.push(json!({"mode": a.mode, "parameter": glabel, "exact_rel": ex, "approximate_rel": ap}));
+            ex_v.push(if ex > 0.0 { ex } else { f64::NAN });
+            ap_v.push(if ap > 0.0 { ap } else { f64::NAN });
+        }
+        panels.push(BarPanel {
+            name: (*gname).to_string(),
+            title: format!("relative 1σ error of {glabel} (measurement noise)"),
+            value: Quantity::new(format!("σ/|{glabel}|"), "", format!("rel_{gname}")),
+            scale: Scale::Log10,
+            series: vec![
+                BarSeries {
+                    name: "exact (all modes coupled)".into(),
+                    csv: format!("exact_rel_{gname}"),
+                    tone: Tone::Series(0),
+                    values: ex_v,
+                },
+                BarSeries {
+                    name: "approximate (one mode at a time)".into(),
+                    csv: format!("approx_rel_{gname}"),
+                    tone: Tone::Series(1),
+                    values: ap_v,
+                },
+            ],
+            guides: vec![Guide {
+                at: 1.0,
+                label: "relative error = 1".into(),
+            }],
+        });
+    }
+    let about = format!(
+        "Exact identifiability (the method of Table 6-4: the Hessian of the expected likelihood with every parameter of every mode free, its inverse giving the 1σ errors after T_ID) against the approximate one-mode-at-a-time errors (Table 5-4) of `{}` ({}; {} modes, {}×{}), {} with {} sensors, U0 = {}, R0 = {}, T_ID = {} s. Measurement-noise errors only (the exact analysis of the report has no process noise). b and c show the largest element's error relative to |b| and |c|. Largest exact/approximate ratio: {} (mode {}, {}).\n",
+        model.name,
+        lm.source,
+        model.n_modes(),
+        model.n_outputs(),
+        model.n_inputs(),
+        setup.test_signal.label(),
+        setup.output.as_str(),
+        short(setup.u0, 4),
+        short(setup.r0, 4),
+        short(setup.t_id_s, 4),
+        short(worst_ratio.0, 3),
+        worst_ratio.1,
+        worst_ratio.2
+    );
+    Ok(FigureStudy {
+        caption: format!(
+            "exact vs approximate identification errors per mode, T_ID = {} s",
+            short(setup.t_id_s, 4)
+        ),
+        about_md: about,
+        record: json!({
+            "inputs": {"setup": setup_json(setup), "model": model_json(lm)},
+            "headline": {"worst_exact_over_approximate": {"ratio": worst_ratio.0, "mode": worst_ratio.1, "parameter": worst_ratio.2}},
+            "errors": rows,
+        }),
+        figure: FigureData::single(Part::Bars(BarPlot {
+            category: Quantity::new("mode", "", "mode"),
+            categories: approx.iter().map(|a| a.mode.to_string()).collect(),
+            panels,
+        })),
+    })
+}

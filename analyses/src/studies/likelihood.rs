@@ -429,8 +429,8 @@ pub fn likelihood_surface(
         None => String::new(),
     };
     let about = format!(
-        "Reproduces **{}** in kind: the expected negative log likelihood I*(ω, ζ) (4-11b)′ of a one-mode identification model (mode {mode_id}'s influence coefficients fixed at their truth values) against the **{}** truth `{}` ({} modes, {}×{}), sampled at {:.0} Hz ({}), U = {:e}, R = {:e}, truth process noise W* = {:e}, filter designed with W_d = {:e}{}. Grid: {} × {} points, ω {:.4}..{:.4} rad/s ({}), ζ {:.5}..{:.5}.\n\nTop: the surface log₁₀(1 + (I* − min)/(10⁻⁴·span)) in 3-D (shape) and the heat map of I* itself (hover a cell for its value; the colour bar spans the lower half of the grid's values, higher ones saturate); truth red, minimum black, other local minima orange. Bottom: slices through the minimum.{}\n\n**Minimum nearest the truth:** {}.\n\n**Differs from the report:** the report's 14-mode Shuttle/RMS truth and its first mode (ω* = 0.5692 rad/s) are not public; the published ACOSS modes are used instead.\n",
-        s.reproduces,
+        "{}the expected negative log likelihood I*(ω, ζ) (4-11b)′ of a one-mode identification model (mode {mode_id}'s influence coefficients fixed at their truth values) against the **{}** truth `{}` ({} modes, {}×{}), sampled at {:.0} Hz ({}), U = {:e}, R = {:e}, truth process noise W* = {:e}, filter designed with W_d = {:e}{}. Grid: {} × {} points, ω {:.4}..{:.4} rad/s ({}), ζ {:.5}..{:.5}.\n\nTop: the surface log₁₀(1 + (I* − min)/(10⁻⁴·span)) in 3-D (shape) and the heat map of I* itself (hover a cell for its value; the colour bar spans the lower half of the grid's values, higher ones saturate); truth red, minimum black, other local minima orange. Bottom: slices through the minimum.{}\n\n**Minimum nearest the truth:** {}.\n{}",
+        super::opening(&s.reproduces, " in kind: ", "The "),
         if truth.n_inputs() == 1 { "SISO" } else { "MIMO" },
         truth.name,
         truth.n_modes(),
@@ -460,7 +460,11 @@ pub fn likelihood_surface(
             setup.t_id_s,
             short(m.sigma_omega_rad_per_s, 3),
             short(m.sigma_zeta, 3)
-        ))
+        )),
+        super::differs_md(
+            &s.reproduces,
+            "the report's 14-mode Shuttle/RMS truth and its first mode (ω* = 0.5692 rad/s) are not public; the published ACOSS modes are used instead."
+        )
     );
     let surface_plot = SurfacePlot {
         name: "likelihood".into(),

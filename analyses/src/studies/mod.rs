@@ -12,6 +12,7 @@ pub mod control;
 pub mod ident;
 pub mod likelihood;
 pub mod sigma;
+pub mod workbench;
 
 use crate::fmt::short;
 use crate::model::ModalModel;
@@ -44,6 +45,36 @@ pub struct TableStudy<R: Serialize> {
     pub notes_md: String,
     /// The record the JSON is made from.
     pub record: R,
+}
+
+/// The opening of a figure's text: `Reproduces **X**{rest}` for a catalogue item, or
+/// `rest_own` for an analysis of the user's own data (a verb passes an empty
+/// `reproduces`).
+pub fn opening(reproduces: &str, rest: &str, rest_own: &str) -> String {
+    if reproduces.is_empty() {
+        rest_own.to_string()
+    } else {
+        format!("Reproduces **{reproduces}**{rest}")
+    }
+}
+
+/// The closing paragraph on what differs from the source document; empty for an
+/// analysis of the user's own data.
+pub fn differs_md(reproduces: &str, text: &str) -> String {
+    if reproduces.is_empty() || text.is_empty() {
+        String::new()
+    } else {
+        format!("\n**Differs from the report:** {text}\n")
+    }
+}
+
+/// The `differs_from_report` field of a record.
+pub fn differs_field(reproduces: &str, text: &str) -> String {
+    if reproduces.is_empty() {
+        "not a reproduction: an analysis of the user's model".into()
+    } else {
+        text.into()
+    }
 }
 
 /// A model with where it came from (a file path or `embedded:<id>`).

@@ -238,7 +238,7 @@ fn statements(st: SigmaStatements, model: &ModalModel, sigma: &SigmaResponse, ov
 
 fn describe(s: &SigmaSettings, sm: &SourcedModel, int: &Intensities, overlays: &[Overlay]) -> String {
     let m = &sm.model;
-    let mut d = format!("Reproduces **{}** (seed `000_ad7e87b8273fd773.txt`).\n\n", s.reproduces);
+    let mut d = super::opening(&s.reproduces, " (seed `000_ad7e87b8273fd773.txt`).\n\n", "");
     d.push_str(&format!(
         "**Model:** `{}` ({}; {} modes, {}×{}).  \n",
         m.name,
@@ -266,7 +266,7 @@ fn describe(s: &SigmaSettings, sm: &SourcedModel, int: &Intensities, overlays: &
         }
         d.push_str("\nNoise and test signal are both reflected to the position/torque level (rate noise R₂/ω², acceleration noise R₃/ω⁴; Test Signal 2 is U₂ω² at the torque level). Where σ(G) exceeds a line, its height above the line is the square-root SNR at the output.\n");
     }
-    d.push_str(&format!("\n**Differs from the report:** {}\n", s.differs));
+    d.push_str(&super::differs_md(&s.reproduces, &s.differs));
     d
 }
 
@@ -355,7 +355,7 @@ pub fn sigma_plot(sm: &SourcedModel, s: &SigmaSettings) -> FigureStudy<SigmaReco
         } else {
             json!("model differs from the report's: no printed values to compare")
         },
-        differs_from_report: s.differs.clone(),
+        differs_from_report: super::differs_field(&s.reproduces, &s.differs),
     };
     FigureStudy {
         caption: s.caption.clone(),
@@ -477,8 +477,8 @@ pub fn bode_plot(sm: &SourcedModel, s: &BodeSettings) -> Result<FigureStudy<Bode
         .collect::<Vec<_>>()
         .join(", ");
     let mut desc = format!(
-        "Reproduces **{}** (seed `000_ad7e87b8273fd773.txt`): Bode magnitude and phase of {channel_list}.\n\n**Model:** `{}` ({}), all {} modes.  \n",
-        s.reproduces,
+        "{}Bode magnitude and phase of {channel_list}.\n\n**Model:** `{}` ({}), all {} modes.  \n",
+        super::opening(&s.reproduces, " (seed `000_ad7e87b8273fd773.txt`): ", ""),
         model.name,
         sm.source,
         model.n_modes(),
@@ -493,7 +493,7 @@ pub fn bode_plot(sm: &SourcedModel, s: &BodeSettings) -> Result<FigureStudy<Bode
     } else {
         desc.push_str("Non-ILAS: the phase is no longer confined to [−180°, 0°] (Section 2, Concept 5).\n");
     }
-    desc.push_str(&format!("\n**Differs from the report:** {}\n", s.differs));
+    desc.push_str(&super::differs_md(&s.reproduces, &s.differs));
     // Mark only the modes that show: one-mode peak |c_p b_q|/(2ζω²) at least 10 % of
     // |G_pq(jω_i)| in some plotted channel (other-axis modes are invisible in an
     // uncoupled channel).
@@ -582,7 +582,7 @@ pub fn bode_plot(sm: &SourcedModel, s: &BodeSettings) -> Result<FigureStudy<Bode
             "magnitude_max_db": bodes.iter().flat_map(|b| b.magnitude_db.iter()).cloned().fold(f64::NEG_INFINITY, f64::max),
         }),
         comparison: json!([{"report": statement, "acoss_phase_range_deg": [phase_min, phase_max]}]),
-        differs_from_report: s.differs.clone(),
+        differs_from_report: super::differs_field(&s.reproduces, &s.differs),
     };
     Ok(FigureStudy {
         caption: s.caption.clone(),

@@ -2,8 +2,8 @@
 //! response, the sine-dwell campaign, ERA, influence coefficients and the closed loop.
 //! The simulator and each campaign (per seed and ERA order) are built once per process.
 
-use super::{Entry, Kind, Preset, Product, Status, figure_product, table_product};
-use crate::context::Ctx;
+use super::{Entry, Item, Kind, ModelUse, Preset, Product, Status, figure_product, table_product};
+use crate::context::{Ctx, Opt};
 use crate::error::BadInput;
 use acoss_analyses::cases::sid::SidOptions;
 use acoss_analyses::cases::{CasesError, CasesPrinted};
@@ -32,6 +32,28 @@ pub enum CasesPreset {
     Influence,
     /// Closed loop.
     ClosedLoop,
+}
+
+/// The options a preset uses.
+pub fn accepts(p: &CasesPreset) -> Vec<Opt> {
+    match p {
+        CasesPreset::Modes => vec![Opt::Model],
+        CasesPreset::FeModes | CasesPreset::Impulse => Vec::new(),
+        CasesPreset::SineDwell(_) | CasesPreset::Era | CasesPreset::IdTable | CasesPreset::Influence => {
+            vec![Opt::Seed, Opt::EraOrder]
+        }
+        CasesPreset::ClosedLoop => vec![Opt::Seed, Opt::EraOrder, Opt::LqrWeight],
+    }
+}
+
+/// What `--model` means for a preset.
+pub fn model_use(p: &CasesPreset) -> ModelUse {
+    match p {
+        CasesPreset::Modes => ModelUse::Structure,
+        _ => ModelUse::None(
+            "the CASES campaign runs on the simulator of the boom stand-in (assets/cases/cases-boom.toml); run your own structure's mode shapes with `acoss modes FILE` and your own free-decay records with `acoss era DATA`",
+        ),
+    }
 }
 
 fn cases_err(e: CasesError) -> anyhow::Error {
@@ -190,7 +212,7 @@ pub fn entries() -> Vec<Entry> {
 }
 
 /// Runs a preset.
-pub fn run(e: &Entry, p: &CasesPreset, ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run(e: &Item<'_>, p: &CasesPreset, ctx: &Ctx) -> anyhow::Result<Product> {
     let r = e.reproduces;
     match *p {
         CasesPreset::Modes => {

@@ -3,8 +3,8 @@
 //! 6-17..6-19), pole–zero maps (6-12..6-15), the Nyquist test (6-16), the recovery table
 //! and the (5-79) stability test.
 
-use super::{Entry, Kind, Preset, Product, Status, figure_product, table_product};
-use crate::context::{BaselineLoopArg, Ctx, LoadedModel};
+use super::{Entry, Item, Kind, Preset, Product, Status, figure_product, table_product};
+use crate::context::{BaselineLoopArg, Ctx, LoadedModel, Opt};
 use crate::error::BadInput;
 use acoss_analyses::control::ControlError;
 use acoss_analyses::model::OutputKind;
@@ -198,6 +198,25 @@ pub fn entries() -> Vec<Entry> {
     ]
 }
 
+/// The options a preset uses.
+pub fn accepts(p: &ControlPreset) -> Vec<Opt> {
+    let mut v = vec![Opt::Model];
+    match p {
+        ControlPreset::BaselineLoop(..) => v.push(Opt::RateGain),
+        ControlPreset::Sigma(_) | ControlPreset::PoleZero(_) | ControlPreset::Recovery => v.extend(Opt::LQG),
+        ControlPreset::NyquistAdvanced => {
+            v.extend(Opt::LQG);
+            v.push(Opt::GainScale);
+        }
+        ControlPreset::NyquistBaseline => v.extend([Opt::RateGain, Opt::BaselineLoop, Opt::GainScale]),
+        ControlPreset::IdentStability => {
+            v.extend(Opt::LQG);
+            v.extend([Opt::U0, Opt::R0, Opt::TId]);
+        }
+    }
+    v
+}
+
 /// Maps an analysis error to the exit code it deserves, naming the model file.
 pub fn ctrl(lm: Option<&LoadedModel>, e: ControlError) -> anyhow::Error {
     match e {
@@ -244,7 +263,7 @@ pub fn advanced(ctx: &Ctx) -> anyhow::Result<Advanced> {
 }
 
 /// Runs a preset.
-pub fn run(e: &Entry, p: &ControlPreset, ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run(e: &Item<'_>, p: &ControlPreset, ctx: &Ctx) -> anyhow::Result<Product> {
     let r = e.reproduces;
     match *p {
         ControlPreset::BaselineLoop(k, group, axis) => {

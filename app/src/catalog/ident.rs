@@ -1,8 +1,8 @@
 //! Identifiability items of ACOSS-16 Sections 5 and 6 — presets of `acoss identifiability`:
 //! Tables 6-1a..6-9, Figs 5-3, 5-4, 5-8..5-13, 6-3 and per-mode error charts.
 
-use super::{Entry, Kind, Preset, Product, Status, figure_product, table_product};
-use crate::context::Ctx;
+use super::{Entry, Item, Kind, ModelUse, Preset, Product, Status, figure_product, table_product};
+use crate::context::{Ctx, Opt};
 use crate::error::BadInput;
 use acoss_analyses::ident::{IdentError, NoiseSetup};
 use acoss_analyses::model::OutputKind;
@@ -41,6 +41,31 @@ pub enum IdentPreset {
     Errors(&'static str),
     /// Figs 5-8..5-13: default model, measurement, caption.
     Bounds(&'static str, OutputKind, &'static str),
+}
+
+/// The options a preset uses.
+pub fn accepts(p: &IdentPreset) -> Vec<Opt> {
+    match p {
+        IdentPreset::Fig53 | IdentPreset::Fig54 => Vec::new(),
+        // Figs 5-8..5-13 draw both test signals at the figure's measurement type, so the
+        // test signal, its intensity and the output kind are the figure's own.
+        IdentPreset::Bounds(..) => vec![Opt::Model, Opt::TId, Opt::R0, Opt::W0],
+        _ => {
+            let mut v = vec![Opt::Model];
+            v.extend(Opt::NOISE);
+            v
+        }
+    }
+}
+
+/// What `--model` means for a preset.
+pub fn model_use(p: &IdentPreset) -> ModelUse {
+    match p {
+        IdentPreset::Fig53 | IdentPreset::Fig54 => ModelUse::None(
+            "Figs 5-3 and 5-4 are the one-mode convergence regions of (5-40) in normalised frequency and damping (ζ = 0.005), the same for every mode",
+        ),
+        _ => ModelUse::Modal,
+    }
 }
 
 /// Maps an analysis error: bad options and models exit 2.
@@ -305,7 +330,7 @@ fn worst_case_inputs(
 }
 
 /// Runs a preset.
-pub fn run(e: &Entry, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run(e: &Item<'_>, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> {
     let r = e.reproduces;
     match *p {
         IdentPreset::ErrorTable(tid) => {

@@ -1,8 +1,8 @@
 //! Expected-likelihood surfaces of ACOSS-16 Section 4 (Figs 4-4..4-6) and their extensions —
 //! presets of `acoss likelihood`.
 
-use super::{Entry, Kind, Preset, Product, Status, figure_product};
-use crate::context::{Ctx, LoadedModel};
+use super::{Entry, Item, Kind, Preset, Product, Status, figure_product};
+use crate::context::{Ctx, LoadedModel, Opt};
 use crate::error::BadInput;
 use acoss_analyses::likelihood::{KalmanSetup, LikelihoodError};
 use acoss_analyses::studies::likelihood::{LikelihoodSettings, SweepGrid, likelihood_surface};
@@ -109,6 +109,22 @@ pub fn entries() -> Vec<Entry> {
     ]
 }
 
+/// The options the likelihood presets use.
+pub fn accepts() -> Vec<Opt> {
+    vec![
+        Opt::Model,
+        Opt::Mode,
+        Opt::SampleRate,
+        Opt::W0Filter,
+        Opt::Discretization,
+        Opt::TId,
+        Opt::U0,
+        Opt::R0,
+        Opt::W0,
+        Opt::TestSignal,
+    ]
+}
+
 fn lik_err(lm: &LoadedModel, e: LikelihoodError) -> anyhow::Error {
     match e {
         LikelihoodError::InvalidOption { .. } => anyhow::Error::new(BadInput(e.to_string())),
@@ -130,9 +146,14 @@ fn truth_model(ctx: &Ctx, p: &LikelihoodPreset) -> anyhow::Result<LoadedModel> {
 }
 
 /// Runs a preset.
-pub fn run(e: &Entry, p: &LikelihoodPreset, ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run(e: &Item<'_>, p: &LikelihoodPreset, ctx: &Ctx) -> anyhow::Result<Product> {
     let lm = truth_model(ctx, p)?;
-    let mode = ctx.options.sweep_mode.unwrap_or(DEFAULT_MODE);
+    // The report sweeps mode 9 (the roll mode); a model without it sweeps its first mode.
+    let mode = match ctx.options.sweep_mode {
+        Some(m) => m,
+        None if lm.model.mode(DEFAULT_MODE).is_some() => DEFAULT_MODE,
+        None => lm.model.modes.first().map_or(DEFAULT_MODE, |m| m.id),
+    };
     if lm.model.mode(mode).is_none() {
         return Err(BadInput(format!(
             "{}: option --mode = {mode}: the truth model has no mode {mode}",

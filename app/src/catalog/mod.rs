@@ -11,7 +11,7 @@ pub mod likelihood;
 pub mod sigma;
 pub mod table_3_2;
 
-use crate::context::Ctx;
+use crate::context::{AnalysisOptions, Ctx, Opt};
 use crate::error::bad_input;
 use acoss_analyses::plot::FigureData;
 use acoss_analyses::studies::{FigureStudy, TableStudy};
@@ -161,7 +161,83 @@ pub struct Entry {
     pub preset: Preset,
 }
 
+/// The name a run is written under and the source item it reproduces (empty for a verb
+/// on the user's own data).
+#[derive(Debug, Clone, Copy)]
+pub struct Item<'a> {
+    /// File stem and id in the record.
+    pub id: &'a str,
+    /// The source item, or empty.
+    pub reproduces: &'a str,
+}
+
+/// What an entry does with `--model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelUse {
+    /// A modal model replaces the default truth.
+    Modal,
+    /// A structure file (geometry and mode shapes) replaces the default structure.
+    Structure,
+    /// No model is used; the reason is shown when `--model` is given.
+    None(&'static str),
+}
+
+impl Preset {
+    /// The options the preset uses (including [`Opt::Model`] when it takes a model).
+    pub fn accepts(&self) -> Vec<Opt> {
+        match self {
+            Preset::NotPossible | Preset::Table32 => Vec::new(),
+            Preset::Sigma(_) | Preset::Bode(_) => vec![Opt::Model],
+            Preset::Control(p) => control::accepts(p),
+            Preset::Ident(p) => ident::accepts(p),
+            Preset::Likelihood(_) => likelihood::accepts(),
+            Preset::Cases(p) => cases::accepts(p),
+        }
+    }
+
+    /// What `--model` means for this preset.
+    pub fn model_use(&self) -> ModelUse {
+        match self {
+            Preset::NotPossible => ModelUse::None("the item is not possible"),
+            Preset::Table32 => ModelUse::None(
+                "Table 3-2 is computed from the sizing inputs of ACOSS-16 Section 3 (eqs. 2-3, 3-24..3-33), not from a modal model",
+            ),
+            Preset::Ident(p) => ident::model_use(p),
+            Preset::Cases(p) => cases::model_use(p),
+            Preset::Sigma(_) | Preset::Bode(_) | Preset::Control(_) | Preset::Likelihood(_) => ModelUse::Modal,
+        }
+    }
+}
+
 impl Entry {
+    /// Refuses every option the entry does not use (exit 2), naming the option, the entry
+    /// and what it accepts — an option never silently does nothing.
+    pub fn check_options(&self, o: &AnalysisOptions) -> anyhow::Result<()> {
+        let accepts = self.preset.accepts();
+        for opt in Opt::ALL {
+            if !opt.given(o) || accepts.contains(&opt) {
+                continue;
+            }
+            if opt == Opt::Model
+                && let ModelUse::None(why) = self.preset.model_use()
+            {
+                return bad_input(format!("option --model: `{}` does not use a model: {why}", self.id));
+            }
+            let list: Vec<&str> = accepts.iter().map(|a| a.flag()).collect();
+            return bad_input(format!(
+                "option {}: `{}` does not use it ({})",
+                opt.flag(),
+                self.id,
+                if list.is_empty() {
+                    "it takes no options".to_string()
+                } else {
+                    format!("it accepts {}", list.join(", "))
+                }
+            ));
+        }
+        Ok(())
+    }
+
     /// Whether the entry can run.
     pub fn runnable(&self) -> bool {
         !matches!(self.preset, Preset::NotPossible)
@@ -169,18 +245,29 @@ impl Entry {
 
     /// Computes the entry.
     pub fn run(&self, ctx: &Ctx) -> anyhow::Result<Product> {
-        match &self.preset {
-            Preset::NotPossible => bad_input(format!(
-                "`{}` ({}) is not possible: {}",
-                self.id, self.reproduces, self.note
-            )),
-            Preset::Sigma(p) => sigma::run_sigma(self, p, ctx),
-            Preset::Bode(p) => sigma::run_bode(self, p, ctx),
-            Preset::Table32 => table_3_2::run(self, ctx),
-            Preset::Control(p) => control::run(self, p, ctx),
-            Preset::Ident(p) => ident::run(self, p, ctx),
-            Preset::Likelihood(p) => likelihood::run(self, p, ctx),
-            Preset::Cases(p) => cases::run(self, p, ctx),
+        self.preset.run(
+            &Item {
+                id: self.id,
+                reproduces: self.reproduces,
+            },
+            ctx,
+        )
+    }
+}
+
+impl Preset {
+    /// Runs the preset as `item` (a catalogue entry, or a verb under its output name).
+    pub fn run(&self, item: &Item<'_>, ctx: &Ctx) -> anyhow::Result<Product> {
+        let e = item;
+        match self {
+            Preset::NotPossible => bad_input(format!("`{}` ({}) is not possible", e.id, e.reproduces)),
+            Preset::Sigma(p) => sigma::run_sigma(e, p, ctx),
+            Preset::Bode(p) => sigma::run_bode(e, p, ctx),
+            Preset::Table32 => table_3_2::run(e, ctx),
+            Preset::Control(p) => control::run(e, p, ctx),
+            Preset::Ident(p) => ident::run(e, p, ctx),
+            Preset::Likelihood(p) => likelihood::run(e, p, ctx),
+            Preset::Cases(p) => cases::run(e, p, ctx),
         }
     }
 }
@@ -249,7 +336,9 @@ pub fn json_header(entry_id: &str, reproduces: &str, title: &str) -> serde_json:
     let mut m = serde_json::Map::new();
     m.insert("id".into(), Value::from(entry_id));
     m.insert("title".into(), Value::from(title));
-    m.insert("reproduces".into(), Value::from(reproduces));
+    if !reproduces.is_empty() {
+        m.insert("reproduces".into(), Value::from(reproduces));
+    }
     m.insert(
         "generator".into(),
         Value::from(format!("acoss {}", env!("CARGO_PKG_VERSION"))),

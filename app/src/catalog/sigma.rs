@@ -1,7 +1,7 @@
 //! Singular-value and Bode figures of ACOSS-16 Sections 2, 3 and 5: Figs 2-8a/b/c, 2-9,
 //! 2-10, 2-11, 3-8, 3-9, 3-12..3-15, 5-1, 5-2 — presets of `acoss sigma` and `acoss bode`.
 
-use super::{Entry, Kind, Preset, Product, Status, figure_product};
+use super::{Entry, Item, Kind, Preset, Product, Status, figure_product};
 use crate::context::Ctx;
 use crate::error::BadInput;
 use acoss_analyses::section3::Measurement;
@@ -208,7 +208,7 @@ pub fn entries() -> Vec<Entry> {
 }
 
 /// Runs a σ preset.
-pub fn run_sigma(e: &Entry, p: &SigmaPreset, ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run_sigma(e: &Item<'_>, p: &SigmaPreset, ctx: &Ctx) -> anyhow::Result<Product> {
     let sm = ctx.model_or(p.model)?;
     let s = SigmaSettings {
         caption: p.caption.into(),
@@ -224,7 +224,7 @@ pub fn run_sigma(e: &Entry, p: &SigmaPreset, ctx: &Ctx) -> anyhow::Result<Produc
 }
 
 /// Runs a Bode preset.
-pub fn run_bode(e: &Entry, p: &BodePreset, ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run_bode(e: &Item<'_>, p: &BodePreset, ctx: &Ctx) -> anyhow::Result<Product> {
     let sm = ctx.model_or(p.model)?;
     let s = BodeSettings {
         caption: p.caption.into(),

@@ -1,6 +1,6 @@
 //! ACOSS-16 Table 3-2 (hardware requirements) recomputed from the Section 3 equations.
 
-use super::{Entry, Kind, Preset, Product, Status, Table, json_header};
+use super::{Entry, Item, Kind, Preset, Product, Status, Table, json_header};
 use crate::context::Ctx;
 use acoss_analyses::printed::PrintedTable;
 use acoss_analyses::section3::{SizingInputs, table_3_2};
@@ -28,7 +28,7 @@ fn fmt(x: f64) -> String {
 }
 
 /// Computes the table.
-pub fn run(_e: &Entry, _ctx: &Ctx) -> anyhow::Result<Product> {
+pub fn run(_e: &Item<'_>, _ctx: &Ctx) -> anyhow::Result<Product> {
     let printed = PrintedTable::from_toml_str(acoss_assets::TABLE_3_2_PRINTED.text)
         .map_err(|e| anyhow::anyhow!(e))
         .with_context(|| format!("parsing {}", acoss_assets::TABLE_3_2_PRINTED.path))?;

@@ -5,3 +5,4 @@ pub mod model;
 pub mod reproduce;
 pub mod run;
 pub mod table;
+pub mod verbs;

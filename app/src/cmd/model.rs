@@ -1,13 +1,47 @@
-//! `acoss model show FILE`: validate a model and print its channels and modes.
+//! `acoss model show FILE`: validate a model and print its channels and modes;
+//! `acoss model synthetic`: write a seeded synthetic model.
 
-use crate::cli::{ModelArgs, ModelCommand};
+use crate::cli::{ModelArgs, ModelCommand, SyntheticArgs};
 use crate::context::load_spec;
+use crate::error::{BadInput, bad_input};
+use acoss_analyses::fmt::short;
+use acoss_analyses::synthetic::{SyntheticSpec, modal_model};
 
 /// Runs `acoss model`.
 pub fn run(args: ModelArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
     match args.command {
         ModelCommand::Show { file } => show(&file, out),
+        ModelCommand::Synthetic(a) => synthetic(&a, out),
     }
+}
+
+fn synthetic(a: &SyntheticArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
+    let (lo, hi) = (a.omega_min, a.omega_max);
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi >= lo && hi <= 1e8) {
+        return bad_input(format!(
+            "option --omega-min/--omega-max = {}/{}: need 0 < min <= max <= 1e8 rad/s",
+            short(lo, 4),
+            short(hi, 4)
+        ));
+    }
+    if !(a.zeta.is_finite() && a.zeta > 0.0 && a.zeta < 1.0) {
+        return bad_input(format!("option --zeta = {}: need 0 < ζ < 1", short(a.zeta, 4)));
+    }
+    let mut spec = SyntheticSpec::new(a.modes as usize, a.inputs as usize, a.outputs as usize)
+        .seed(a.seed)
+        .omega_range(lo, hi);
+    spec.zeta = a.zeta;
+    let text = modal_model(&spec).to_toml_string();
+    match &a.out {
+        None => out.write_all(text.as_bytes())?,
+        Some(p) => {
+            let mut o = acoss_viz::Outputs::new();
+            o.add(p.clone(), text.into_bytes());
+            o.commit()
+                .map_err(|e| BadInput(format!("{}: cannot write model file: {e}", p.display())))?;
+        }
+    }
+    Ok(())
 }
 
 fn show(spec: &str, out: &mut dyn std::io::Write) -> anyhow::Result<()> {

@@ -51,6 +51,9 @@ pub fn run_entry(entry: &Entry, ctx: &Ctx, dir: &Path) -> anyhow::Result<Vec<Pat
 pub fn run(args: RunArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
     // Validate every id before computing anything.
     let entries: Vec<Entry> = args.ids.iter().map(|id| runnable(id)).collect::<anyhow::Result<_>>()?;
+    for e in &entries {
+        e.check_options(&args.options)?;
+    }
     let ctx = Ctx::new(args.options)?;
     for e in &entries {
         for p in run_entry(e, &ctx, &args.out)? {

@@ -15,6 +15,7 @@ pub fn run(args: TableArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> 
             e.id, e.id
         ));
     }
+    e.check_options(&args.options)?;
     let ctx = Ctx::new(args.options)?;
     match e.run(&ctx)? {
         Product::Table(t) => {
