@@ -342,11 +342,23 @@ pub fn era_records(records: &[Record], s: &EraSettings) -> Result<FigureStudy<Va
         &EraOptions {
             block_rows: alpha,
             block_cols: beta,
-            order: max_order,
+            order: 2.min(rank_max),
             max_stab_order: max_order,
         },
     )?;
+    // Singular values below 1e-13 σ₁ are rounding: no realisation beyond that rank.
+    let s0 = first.singular_values[0];
+    let rank = first.singular_values.iter().filter(|v| **v > 1e-13 * s0).count().max(1);
     let order = match s.order {
+        Some(o) if o <= rank_max && o > rank && o % 2 == 0 => {
+            return Err(CasesError::InvalidParameter {
+                field: "order".into(),
+                value: o.to_string(),
+                reason: format!(
+                    "the records' Hankel matrix has numerical rank {rank} (singular values above 1e-13 σ₁): a realisation of higher order is rounding noise"
+                ),
+            });
+        }
         Some(o) => {
             if o == 0 || o % 2 == 1 || o > rank_max {
                 return Err(CasesError::InvalidParameter {
@@ -362,7 +374,9 @@ pub fn era_records(records: &[Record], s: &EraSettings) -> Result<FigureStudy<Va
             }
             o
         }
-        None => (first.gap_order + first.gap_order % 2).clamp(2, max_order - max_order % 2),
+        None => (first.gap_order + first.gap_order % 2)
+            .min(rank - rank % 2)
+            .clamp(2, max_order - max_order % 2),
     };
     let res = era(
         &decays,
@@ -419,7 +433,6 @@ pub fn era_records(records: &[Record], s: &EraSettings) -> Result<FigureStudy<Va
     }
     // Singular values.
     let nsv = res.singular_values.len().min(2 * max_order).max(2);
-    let s0 = res.singular_values[0];
     let mut svp = LinePanel::new(
         "sv",
         format!("Hankel singular values σᵢ/σ₁ (order used: {order})"),

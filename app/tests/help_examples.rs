@@ -1,0 +1,99 @@
+//! Every verb's `--help` ends with an example that works from a fresh checkout: run each
+//! example line, in a scratch directory holding a copy of `examples/`, with the real
+//! binary, and check it exits 0.
+
+use std::path::Path;
+use std::process::Command;
+
+const VERBS: [&str; 9] = [
+    "sigma",
+    "bode",
+    "pzmap",
+    "nyquist",
+    "lqg",
+    "identifiability",
+    "likelihood",
+    "era",
+    "modes",
+];
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn every_verb_help_example_runs() {
+    let bin = env!("CARGO_BIN_EXE_acoss");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    for verb in VERBS {
+        let dir = tempfile::tempdir().unwrap();
+        copy_dir(&root.join("examples"), &dir.path().join("examples"));
+        let help = Command::new(bin).args([verb, "--help"]).output().unwrap();
+        assert!(help.status.success(), "{verb} --help");
+        let text = String::from_utf8(help.stdout).unwrap();
+        let tail = text
+            .split("Example")
+            .nth(1)
+            .unwrap_or_else(|| panic!("`acoss {verb} --help` has no example:\n{text}"));
+        let lines: Vec<&str> = tail
+            .lines()
+            .map(str::trim)
+            .filter(|l| l.starts_with("acoss "))
+            .collect();
+        assert!(
+            lines.iter().any(|l| l.starts_with(&format!("acoss {verb} "))),
+            "{verb}: {lines:?}"
+        );
+        for line in lines {
+            let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+            let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
+            assert!(
+                r.status.success(),
+                "`{line}` (from `acoss {verb} --help`) failed: {}",
+                String::from_utf8_lossy(&r.stderr)
+            );
+        }
+    }
+}
+
+/// The README's "Your own structure" examples run, in order, in one scratch directory.
+#[test]
+fn readme_own_structure_examples_run() {
+    let bin = env!("CARGO_BIN_EXE_acoss");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let section = readme
+        .split("## Your own structure")
+        .nth(1)
+        .expect("README has a `Your own structure` section");
+    let block = section.split("```sh").nth(1).unwrap().split("```").next().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    copy_dir(&root.join("examples"), &dir.path().join("examples"));
+    let mut verbs = std::collections::BTreeSet::new();
+    for line in block
+        .lines()
+        .map(|l| l.split('#').next().unwrap().trim())
+        .filter(|l| !l.is_empty())
+    {
+        let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+        verbs.insert(args[0].to_string());
+        let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
+        assert!(
+            r.status.success(),
+            "README `{line}` failed: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    }
+    for v in VERBS {
+        assert!(verbs.contains(v), "the README has no example of `acoss {v}`");
+    }
+}
