@@ -3,7 +3,7 @@
 use crate::error::BadInput;
 use acoss_analyses::cases::shapes::StructureModes;
 use acoss_analyses::ident::NoiseSetup;
-use acoss_analyses::likelihood::{Discretization, KalmanSetup};
+use acoss_analyses::likelihood::{Discretization, KalmanSetup, LikelihoodError};
 use acoss_analyses::model::{ModalModel, ModelFormat, OutputKind};
 use acoss_analyses::section3::{Intensities, TestSignal};
 use anyhow::Context as _;
@@ -407,7 +407,7 @@ impl Ctx {
             test_signal: ts,
             output,
         };
-        setup.validate().map_err(|e| BadInput(format!("option {e}")))?;
+        setup.validate().map_err(crate::catalog::ident::ident_err)?;
         Ok(setup)
     }
 
@@ -441,7 +441,12 @@ impl Ctx {
                 None => base.discretization,
             },
         };
-        setup.validate().map_err(|e| BadInput(format!("option {e}")))?;
+        setup.validate().map_err(|e| match e {
+            LikelihoodError::InvalidOption { field, value, reason } => {
+                anyhow::Error::new(BadInput(crate::error::option_message(field, &value, &reason)))
+            }
+            other => anyhow::Error::new(BadInput(other.to_string())),
+        })?;
         Ok(setup)
     }
 

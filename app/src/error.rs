@@ -40,3 +40,36 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
             .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     })
 }
+
+/// The message for an out-of-range setting a library reports by its field name: the
+/// command-line flag it came from (`t_id_s` → `--t-id`), the value as the flag reads it
+/// (a sample time as `--sample-rate` in Hz) and the library's reason.
+pub fn option_message(field: &str, value: &str, reason: &str) -> String {
+    let flag = match field {
+        "t_id_s" => "--t-id",
+        "u0" => "--u0",
+        "r0" => "--r0",
+        "w0" => "--w0",
+        "w0_filter" => "--w0-filter",
+        "bandwidth_rad_per_s" => "--bandwidth",
+        "q" => "--q",
+        "rom_cutoff_rad_per_s" => "--rom-cutoff",
+        "rom_tol" => "--rom-tol",
+        "discretization" => "--discretization",
+        "output" => "--output",
+        "model" => "--model",
+        "sample_time_s" => {
+            let hz = value
+                .parse::<f64>()
+                .ok()
+                .filter(|t| *t != 0.0)
+                .map(|t| acoss_analyses::fmt::short(1.0 / t, 4));
+            return match hz {
+                Some(hz) => format!("option --sample-rate = {hz} Hz (sample time {value} s): {reason}"),
+                None => format!("option --sample-rate (sample time {value} s): {reason}"),
+            };
+        }
+        other => return format!("{other} = {value}: {reason}"),
+    };
+    format!("option {flag} = {value}: {reason}")
+}

@@ -173,7 +173,7 @@ pub fn lead_lag(k: f64, zero_rad_per_s: f64, pole_rad_per_s: f64, n: usize) -> R
         if !v.is_finite() || v <= 0.0 {
             return Err(ControlError::InvalidOption {
                 field: if field == "lead-lag gain" {
-                    "--lead-lag-gain"
+                    "lead_lag_gain"
                 } else {
                     "lead-lag"
                 },

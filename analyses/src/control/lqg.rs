@@ -81,13 +81,13 @@ impl LqgOptions {
                 })
             }
         };
-        pos("--bandwidth", self.bandwidth_rad_per_s)?;
-        pos("--q", self.q_design)?;
+        pos("bandwidth_rad_per_s", self.bandwidth_rad_per_s)?;
+        pos("q", self.q_design)?;
         pos("q_first", self.q_first)?;
         pos("q_limit", self.q_limit)?;
         if self.q_design < self.q_first || self.q_design > self.q_limit {
             return Err(ControlError::InvalidOption {
-                field: "--q",
+                field: "q",
                 value: format!("{:e}", self.q_design),
                 reason: format!("must lie in [{:e}, {:e}]", self.q_first, self.q_limit),
             });
@@ -306,7 +306,7 @@ pub fn design(rom_model: &ModalModel, opts: &LqgOptions) -> Result<LqgDesign, Co
         .iter()
         .rposition(|s| s.q <= opts.q_design * (1.0 + 1e-9))
         .ok_or_else(|| ControlError::InvalidOption {
-            field: "--q",
+            field: "q",
             value: format!("{:e}", opts.q_design),
             reason: format!("no accepted filter at or below it ({stopped})"),
         })?;
@@ -444,7 +444,7 @@ pub fn identification_stability(
     let ident = |e: crate::ident::IdentError| ControlError::InvalidModel(e.to_string());
     if !(t_id_s.is_finite() && t_id_s > 0.0) {
         return Err(ControlError::InvalidOption {
-            field: "--t-id",
+            field: "t_id_s",
             value: format!("{t_id_s}"),
             reason: "must be finite and > 0 (s)".into(),
         });

@@ -35,7 +35,7 @@ pub enum ControlError {
     /// An option out of range.
     #[error("{field} = {value}: {reason}")]
     InvalidOption {
-        /// Option (as on the command line).
+        /// Setting name (the library field, e.g. `rom_tol`; the app maps it to its flag).
         field: &'static str,
         /// Value given.
         value: String,

@@ -60,14 +60,14 @@ pub struct RomSelection {
 pub fn select_rom(truth: &ModalModel, cutoff_rad_per_s: f64, rel_tol: f64) -> Result<RomSelection, ControlError> {
     if !(cutoff_rad_per_s.is_finite() && cutoff_rad_per_s > 0.0) {
         return Err(ControlError::InvalidOption {
-            field: "--rom-cutoff",
+            field: "rom_cutoff_rad_per_s",
             value: format!("{cutoff_rad_per_s}"),
             reason: "must be finite and > 0 (rad/s)".into(),
         });
     }
     if !(rel_tol.is_finite() && (0.0..1.0).contains(&rel_tol)) {
         return Err(ControlError::InvalidOption {
-            field: "--rom-tol",
+            field: "rom_tol",
             value: format!("{rel_tol}"),
             reason: "must be in [0, 1)".into(),
         });
@@ -127,10 +127,23 @@ pub fn select_rom(truth: &ModalModel, cutoff_rad_per_s: f64, rel_tol: f64) -> Re
     }
     let kept: Vec<u32> = ranking.iter().filter(|r| r.kept).map(|r| r.id).collect();
     if kept.is_empty() {
-        return Err(ControlError::InvalidOption {
-            field: "--rom-tol",
-            value: format!("{rel_tol}"),
-            reason: "no mode is left in the reduced-order model".into(),
+        let lowest = truth.modes.iter().map(|m| m.omega_rad_per_s).fold(f64::INFINITY, f64::min);
+        // Name the setting that removed the modes: the cutoff if every mode is above it.
+        return Err(if lowest > cutoff_rad_per_s {
+            ControlError::InvalidOption {
+                field: "rom_cutoff_rad_per_s",
+                value: crate::fmt::short(cutoff_rad_per_s, 6),
+                reason: format!(
+                    "every mode is above the cutoff (the lowest is at {} rad/s): no mode is left in the reduced-order model",
+                    crate::fmt::short(lowest, 6)
+                ),
+            }
+        } else {
+            ControlError::InvalidOption {
+                field: "rom_tol",
+                value: crate::fmt::short(rel_tol, 6),
+                reason: "no mode below the cutoff has a relative peak gain above it: no mode is left in the reduced-order model".into(),
+            }
         });
     }
     Ok(RomSelection {

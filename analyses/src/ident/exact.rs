@@ -174,7 +174,7 @@ impl ExpectedLikelihood {
                 model.n_inputs()
             )));
         }
-        for (field, v) in [("--u0", opts.u0), ("--r0", opts.r0)] {
+        for (field, v) in [("u0", opts.u0), ("r0", opts.r0)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(IdentError::InvalidOption {
                     field,
@@ -194,7 +194,7 @@ impl ExpectedLikelihood {
             && !(sample_time_s.is_finite() && sample_time_s > 0.0)
         {
             return Err(IdentError::InvalidOption {
-                field: "--sample-time",
+                field: "sample_time_s",
                 value: format!("{sample_time_s}"),
                 reason: "must be finite and > 0".into(),
             });
@@ -490,6 +490,64 @@ impl ExpectedLikelihood {
             }
         }
         s
+    }
+
+    /// Whether the identification model is the truth with no test-signal correlation and
+    /// no tied damping: then at α = α* the second-derivative terms of $\nabla^2J$ cancel and
+    /// the Hessian is the Gram matrix of [`Self::gram_block`] (the Fisher information per
+    /// unit time, (5-22) at the truth).
+    pub fn at_truth(&self) -> bool {
+        self.eps == 0.0
+            && self.model.len() == self.truth.len()
+            && self
+                .model
+                .iter()
+                .zip(&self.truth)
+                .zip(&self.truth_res)
+                .all(|((m, t), tr)| m.zeta_fixed.is_none() && m.a == t.a && self.residue(&m.theta) == *tr)
+    }
+
+    /// Number of identification-model modes.
+    pub fn n_model_modes(&self) -> usize {
+        self.model.len()
+    }
+
+    /// $\omega_k$ of model mode `k` (rad/s), at the starting point.
+    pub fn model_omega(&self, k: usize) -> f64 {
+        self.model[k].a.0.max(0.0).sqrt()
+    }
+
+    /// The indices in α of model mode `k`'s free parameters, in slot order.
+    pub fn mode_params(&self, k: usize) -> Vec<usize> {
+        self.index[k].iter().flatten().copied().collect()
+    }
+
+    /// The block of the Gram (Fisher) matrix $\langle\partial G/\partial\alpha_p,\,
+    /// \partial G/\partial\alpha_q\rangle$ between the free parameters of model modes `k`
+    /// (rows) and `l` (columns), at the starting point:
+    /// $\partial G_k/\partial a = r_k\,\partial h_k/\partial a$,
+    /// $\partial G_k/\partial\theta = (\partial r_k/\partial\theta)\,h_k$, and
+    /// $\langle r_kx, r_ly\rangle = \beta(r_k, r_l)\langle x, y\rangle$ with the kernel's
+    /// mixed partials for $\langle x, y\rangle$. Equal to the (k, l) block of
+    /// `evaluate(initial_alpha, true).hessian` when [`Self::at_truth`].
+    pub fn gram_block(&self, k: usize, l: usize) -> Mat<f64> {
+        let (mk, ml) = (&self.model[k], &self.model[l]);
+        let g = kernel_jet(self.kernel, mk.a, ml.a, false);
+        let (rk, rl) = (self.residue(&mk.theta), self.residue(&ml.theta));
+        let dk: Vec<Vec<f64>> = (0..mk.theta.len()).map(|a| self.d_residue(&mk.theta, a)).collect();
+        let dl: Vec<Vec<f64>> = (0..ml.theta.len()).map(|a| self.d_residue(&ml.theta, a)).collect();
+        let rows: Vec<usize> = (0..self.index[k].len()).filter(|&s| self.index[k][s].is_some()).collect();
+        let cols: Vec<usize> = (0..self.index[l].len()).filter(|&s| self.index[l][s].is_some()).collect();
+        let b_rr = self.beta(&rk, &rl);
+        Mat::from_fn(rows.len(), cols.len(), |i, j| {
+            let (s, t) = (rows[i], cols[j]);
+            match (s < 2, t < 2) {
+                (true, true) => b_rr * g.h[s][2 + t],
+                (true, false) => self.beta(&rk, &dl[t - 2]) * g.g[s],
+                (false, true) => self.beta(&dk[s - 2], &rl) * g.g[2 + t],
+                (false, false) => self.beta(&dk[s - 2], &dl[t - 2]) * g.v,
+            }
+        })
     }
 
     /// Whether every identification-model mode at α is asymptotically stable

@@ -35,6 +35,7 @@ pub mod approx;
 pub mod bias;
 pub mod convergence;
 pub mod exact;
+pub mod fisher;
 pub mod jet;
 pub mod minimize;
 pub mod pair;
@@ -52,7 +53,7 @@ pub enum IdentError {
     /// An analysis option is out of range.
     #[error("{field} = {value}: {reason}")]
     InvalidOption {
-        /// Option name (as on the command line).
+        /// Setting name (the library field, e.g. `t_id_s`; the app maps it to its flag).
         field: &'static str,
         /// The value given.
         value: String,
@@ -224,10 +225,10 @@ impl NoiseSetup {
                 })
             }
         };
-        check("--t-id", self.t_id_s, false)?;
-        check("--u0", self.u0, false)?;
-        check("--r0", self.r0, false)?;
-        check("--w0", self.w0, true)?;
+        check("t_id_s", self.t_id_s, false)?;
+        check("u0", self.u0, false)?;
+        check("r0", self.r0, false)?;
+        check("w0", self.w0, true)?;
         Ok(())
     }
 

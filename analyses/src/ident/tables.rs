@@ -16,7 +16,8 @@
 //! | 6-7 | $100(\sigma_\text{exact}/\sigma_\text{approx} - 1)$ | advanced | ±0.3 points |
 
 use super::approx::{ModeAccuracy, approximate_errors};
-use super::exact::{ExactOptions, ExpectedLikelihood, exact_errors};
+use super::fisher::{BLOCK_MODES, FisherErrors, exact_errors_at_truth};
+use super::exact::{ExactOptions, ExpectedLikelihood};
 use super::{IdentError, NoiseSetup, ParamKind, Source};
 use crate::model::ModalModel;
 use crate::printed::errors::{Cell, Channels, PrintedErrorTable, WorstCaseTables};
@@ -209,7 +210,7 @@ pub fn table_model(printed: &PrintedErrorTable, model: &ModalModel) -> Result<Mo
     if let Channels::Siso { input, output } = printed.channels {
         if input >= model.n_inputs() || output >= model.n_outputs() {
             return Err(IdentError::InvalidOption {
-                field: "--model",
+                field: "model",
                 value: format!("{}×{} channels", model.n_outputs(), model.n_inputs()),
                 reason: format!(
                     "table {} needs input {} and output {}",
@@ -303,12 +304,20 @@ pub fn approximate_table(
 /// substitution $\sqrt{(U_0/R_0)\,/\,(U_\text{eff}(\omega_i)/R_\text{eff}(\omega_i))}$.
 /// Returns per mode the list of (kind, nominal, abs error).
 pub fn exact_mode_errors(model: &ModalModel, setup: &NoiseSetup) -> Result<ModeErrors, IdentError> {
+    exact_mode_errors_with_info(model, setup).map(|(e, _)| e)
+}
+
+/// [`exact_mode_errors`] with how the Fisher information was inverted (every mode pair
+/// kept for models of up to 128 modes; see [`crate::ident::fisher`]).
+pub fn exact_mode_errors_with_info(
+    model: &ModalModel,
+    setup: &NoiseSetup,
+) -> Result<(ModeErrors, FisherErrors), IdentError> {
     setup.validate()?;
     let lik = ExpectedLikelihood::new(model, model, &ExactOptions::position(setup.u0, setup.r0))?;
-    let alpha = lik.initial_alpha();
-    let (errs, _) = exact_errors(&lik, &alpha, setup.t_id_s)?;
+    let info = exact_errors_at_truth(&lik, setup.t_id_s, BLOCK_MODES)?;
     let mut out = ModeErrors::new();
-    for e in errs {
+    for e in info.errors.iter().cloned() {
         let w = model.mode(e.id.mode).map(|m| m.omega_rad_per_s).unwrap_or(1.0);
         let scale = ((setup.u0 / setup.r0) / (setup.u_eff(w) / setup.r_eff(w))).sqrt();
         out.entry(e.id.mode)
@@ -331,7 +340,7 @@ pub fn exact_mode_errors(model: &ModalModel, setup: &NoiseSetup) -> Result<ModeE
         }
         list.sort_by_key(|x| x.0);
     }
-    Ok(out)
+    Ok((out, info))
 }
 
 /// Normaliser of a relative error: ω², 2ζω, |b|, and |c| or (Table 6-4's print) |c₃|.

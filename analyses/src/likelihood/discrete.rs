@@ -39,7 +39,7 @@ pub fn sample_mode(
         OutputKind::Rate => 1,
         OutputKind::Acceleration => {
             return Err(LikelihoodError::InvalidOption {
-                field: "--output",
+                field: "output",
                 value: "acceleration".into(),
                 reason: "the Kalman-filter likelihood is implemented for position and rate sensors (an accelerometer has a direct feedthrough)".into(),
             });
@@ -55,7 +55,7 @@ pub fn sample_mode(
     };
     if rho.is_nan() || rho >= 1.0 {
         return Err(LikelihoodError::InvalidOption {
-            field: "--discretization",
+            field: "discretization",
             value: format!(
                 "{} at T = {t} s",
                 if disc == Discretization::SmallT {

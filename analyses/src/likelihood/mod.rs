@@ -39,7 +39,7 @@ pub enum LikelihoodError {
     /// An option out of range.
     #[error("{field} = {value}: {reason}")]
     InvalidOption {
-        /// Option (as on the command line).
+        /// Setting name (the library field, e.g. `rom_tol`; the app maps it to its flag).
         field: &'static str,
         /// Value given.
         value: String,
@@ -116,12 +116,12 @@ impl KalmanSetup {
                 })
             }
         };
-        pos("--sample-time", self.sample_time_s, false)?;
-        pos("--u0", self.u0, false)?;
-        pos("--r0", self.r0, false)?;
-        pos("--w0", self.w0_truth, true)?;
-        pos("--w0-filter", self.w0_filter, true)?;
-        pos("--t-id", self.t_id_s, false)?;
+        pos("sample_time_s", self.sample_time_s, false)?;
+        pos("u0", self.u0, false)?;
+        pos("r0", self.r0, false)?;
+        pos("w0", self.w0_truth, true)?;
+        pos("w0_filter", self.w0_filter, true)?;
+        pos("t_id_s", self.t_id_s, false)?;
         Ok(())
     }
 }

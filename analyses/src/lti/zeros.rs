@@ -216,7 +216,15 @@ pub fn invariant_zeros(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>) -
         });
     }
     // Step 3: [D C] W = [Y 0] via QR of [D C]ᵀ ((r+nu) × r).
+    let mut w11_cos_min = None;
     let (af, bf) = if r > 0 {
+        // The zeros are invariant under a state scaling x = αx̃ ([A − λI, αB; C/α, D]);
+        // α = ‖C‖/‖D‖ balances the two blocks compressed here, which keeps the trailing
+        // block of W (the pencil's B) well conditioned.
+        let (dn, cn) = (d2.norm_l2(), c2.norm_l2());
+        let alpha = if dn > 0.0 && cn > 0.0 { cn / dn } else { 1.0 };
+        let c2 = &c2 * (1.0 / alpha);
+        let b2 = &b2 * alpha;
         let dc_t = Mat::from_fn(r + nu, r, |i, j| if i < r { d2[(j, i)] } else { c2[(j, i - r)] });
         let qr = dc_t.qr();
         let w = qr.compute_Q();
@@ -225,12 +233,26 @@ pub fn invariant_zeros(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>) -
         let baw = &ba * &w;
         let af = Mat::from_fn(nu, nu, |i, j| baw[(i, r + j)]);
         let bf = Mat::from_fn(nu, nu, |i, j| w[(r + i, r + j)]);
+        let w11 = Mat::from_fn(r, r, |i, j| w[(i, j)]);
+        w11_cos_min = w11
+            .singular_values()
+            .ok()
+            .map(|sv| sv.iter().copied().fold(1.0f64, f64::min));
         (af, bf)
     } else {
         (a2, Mat::<f64>::identity(nu, nu))
     };
     let finite = if r == 0 {
         poles(&af)?
+    } else if let Some(cos_min) = w11_cos_min
+        && cos_min > PENCIL_COND_LIMIT.recip()
+    {
+        // bf = W₂₂ is the trailing block of the orthogonal W: by the CS decomposition its
+        // singular values are 1 and those of the r × r leading block W₁₁, so κ(bf) =
+        // 1/σ_min(W₁₁). With κ ≤ 1e4 the standard eigenvalues of bf⁻¹af are as accurate
+        // as QZ (backward error κ·u) and about 10 times cheaper for large pencils.
+        use faer::linalg::solvers::Solve;
+        poles(&bf.partial_piv_lu().solve(&af))?
     } else {
         pencil_eigenvalues(&af, &bf)?
     };
@@ -240,6 +262,10 @@ pub fn invariant_zeros(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, d: &Mat<f64>) -
         infinite_orders: infz,
     })
 }
+
+/// Largest condition number of the pencil's B for which the zeros are taken as the
+/// eigenvalues of B⁻¹A instead of by QZ.
+const PENCIL_COND_LIMIT: f64 = 1e4;
 
 /// Generalised eigenvalues of a regular pencil (A, B) with B invertible: closed forms for
 /// orders 1 and 2, faer's QZ above. (faer 0.24.4's QZ sizes its workspace wrongly for

@@ -968,7 +968,7 @@ pub fn baseline_times(lm: &SourcedModel) -> Result<Value, IdentError> {
 pub fn exact_error_chart(lm: &SourcedModel, setup: &NoiseSetup) -> Result<FigureStudy<Value>, IdentError> {
     let model = &lm.model;
     let structure = Structure::of(model);
-    let exact = tables::exact_mode_errors(model, setup)?;
+    let (exact, info) = tables::exact_mode_errors_with_info(model, setup)?;
     let mut approx = approximate_errors(model, setup)?;
     approx.sort_by(|a, b| a.omega_rad_per_s.total_cmp(&b.omega_rad_per_s));
     type Group = (&'static str, &'static str, fn(ParamKind) -> bool);
@@ -1052,7 +1052,7 @@ pub fn exact_error_chart(lm: &SourcedModel, setup: &NoiseSetup) -> Result<Figure
         });
     }
     let about = format!(
-        "Exact identifiability (the method of Table 6-4: the Hessian of the expected likelihood with every parameter of every mode free, its inverse giving the 1σ errors after T_ID) against the approximate one-mode-at-a-time errors (Table 5-4) of `{}` ({}; {} modes, {}×{}), {} with {} sensors, U0 = {}, R0 = {}, T_ID = {} s. Measurement-noise errors only (the exact analysis of the report has no process noise). b and c show the largest element's error relative to |b| and |c|. Largest exact/approximate ratio: {} (mode {}, {}).\n",
+        "Exact identifiability (the method of Table 6-4: the Hessian of the expected likelihood with every parameter of every mode free, its inverse giving the 1σ errors after T_ID) against the approximate one-mode-at-a-time errors (Table 5-4) of `{}` ({}; {} modes, {}×{}), {} with {} sensors, U0 = {}, R0 = {}, T_ID = {} s. Measurement-noise errors only (the exact analysis of the report has no process noise). b and c show the largest element's error relative to |b| and |c|. Largest exact/approximate ratio: {} (mode {}, {}). {}\n",
         model.name,
         lm.source,
         model.n_modes(),
@@ -1065,7 +1065,17 @@ pub fn exact_error_chart(lm: &SourcedModel, setup: &NoiseSetup) -> Result<Figure
         short(setup.t_id_s, 4),
         short(worst_ratio.0, 3),
         worst_ratio.1,
-        worst_ratio.2
+        worst_ratio.2,
+        if info.all_pairs_kept {
+            "Every mode pair is coupled in the Fisher information (the dense inverse).".to_string()
+        } else {
+            format!(
+                "The Fisher information keeps every mode pair within {} modes in frequency order ({} super-blocks, block-tridiagonal inverse); estimated truncation error of the 1σ errors below {} (relative).",
+                info.block_modes,
+                info.n_blocks,
+                short(info.truncation_estimate.unwrap_or(0.0), 2)
+            )
+        }
     );
     Ok(FigureStudy {
         caption: format!(
@@ -1075,7 +1085,7 @@ pub fn exact_error_chart(lm: &SourcedModel, setup: &NoiseSetup) -> Result<Figure
         about_md: about,
         record: json!({
             "inputs": {"setup": setup_json(setup), "model": model_json(lm)},
-            "headline": {"worst_exact_over_approximate": {"ratio": worst_ratio.0, "mode": worst_ratio.1, "parameter": worst_ratio.2}},
+            "headline": {"worst_exact_over_approximate": {"ratio": worst_ratio.0, "mode": worst_ratio.1, "parameter": worst_ratio.2}, "fisher_inverse": info},
             "errors": rows,
         }),
         figure: FigureData::single(Part::Bars(BarPlot {

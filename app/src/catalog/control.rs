@@ -224,7 +224,9 @@ pub fn ctrl(lm: Option<&LoadedModel>, e: ControlError) -> anyhow::Error {
             Some(l) => anyhow::Error::new(BadInput(format!("{}: {m}", l.source))),
             None => anyhow::Error::new(BadInput(m)),
         },
-        ControlError::InvalidOption { .. } => anyhow::Error::new(BadInput(e.to_string())),
+        ControlError::InvalidOption { field, value, reason } => {
+            anyhow::Error::new(BadInput(crate::error::option_message(field, &value, &reason)))
+        }
         ControlError::NotCertified(m) => anyhow::Error::new(BadInput(match lm {
             Some(l) => format!("{}: the Nyquist count cannot be certified: {m}", l.source),
             None => format!("the Nyquist count cannot be certified: {m}"),

@@ -71,8 +71,10 @@ pub fn model_use(p: &IdentPreset) -> ModelUse {
 /// Maps an analysis error: bad options and models exit 2.
 pub fn ident_err(e: IdentError) -> anyhow::Error {
     match e {
-        IdentError::InvalidOption { .. }
-        | IdentError::InvalidMode { .. }
+        IdentError::InvalidOption { field, value, reason } => {
+            anyhow::Error::new(BadInput(crate::error::option_message(field, &value, &reason)))
+        }
+        IdentError::InvalidMode { .. }
         | IdentError::Mismatch(_)
         | IdentError::InvalidModel(_) => anyhow::Error::new(BadInput(e.to_string())),
         other => anyhow::anyhow!(other),

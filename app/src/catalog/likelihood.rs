@@ -127,7 +127,9 @@ pub fn accepts() -> Vec<Opt> {
 
 fn lik_err(lm: &LoadedModel, e: LikelihoodError) -> anyhow::Error {
     match e {
-        LikelihoodError::InvalidOption { .. } => anyhow::Error::new(BadInput(e.to_string())),
+        LikelihoodError::InvalidOption { field, value, reason } => {
+            anyhow::Error::new(BadInput(crate::error::option_message(field, &value, &reason)))
+        }
         LikelihoodError::InvalidModel(m) => anyhow::Error::new(BadInput(format!("{}: {m}", lm.source))),
         other => anyhow::anyhow!(other),
     }
