@@ -160,9 +160,12 @@ fn lqg_recovery_approaches_the_lq_loop() {
     // The report reached q = 1e9; the sweep must get at least that far.
     let last = d.steps.last().unwrap();
     assert!(last.q >= 1e9, "stopped at {:e}: {}", last.q, d.stopped);
+    // The gap falls with q until it saturates at the limit the nonminimum-phase zeros set
+    // (about 12.5 dB here); there it may stagnate within rounding (0.05 dB), the sweep
+    // going on as long as the filter Riccati equation is solved accurately.
     for w in d.steps.windows(2) {
         assert!(
-            w[1].gap_sigma_max_db < w[0].gap_sigma_max_db,
+            w[1].gap_sigma_max_db < w[0].gap_sigma_max_db + 0.05,
             "gap rose from {} to {} dB at q = {:e}",
             w[0].gap_sigma_max_db,
             w[1].gap_sigma_max_db,

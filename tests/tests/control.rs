@@ -151,7 +151,10 @@ fn lqg_items() {
         .collect();
     assert!(rows.len() >= 19, "sweep reaches q = 1e9 at least");
     let gaps: Vec<f64> = rows.iter().map(|r| r[1].parse().unwrap()).collect();
-    assert!(gaps.windows(2).all(|w| w[1] < w[0]), "{gaps:?}");
+    // The gap falls until it saturates at the nonminimum-phase limit (≈ 12.5 dB), where it
+    // may stagnate within 0.05 dB while the sweep goes on.
+    assert!(gaps.windows(2).all(|w| w[1] < w[0] + 0.05), "{gaps:?}");
+    assert!(gaps.last().unwrap() < &(0.1 * gaps[0]), "{gaps:?}");
     assert_eq!(rows.iter().filter(|r| r[10] == "←").count(), 1);
     // Nyquist and eigenvalue columns agree on every row.
     assert!(rows.iter().all(|r| r[7] == r[8]), "{rows:?}");

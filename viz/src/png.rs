@@ -6,6 +6,7 @@
 use crate::place::Rect;
 use crate::scene::{DataItem, FrameItem, Item3D, Plot2D, Scene, Space3D, View};
 use crate::style::{INK, Rgba, viridis};
+use nalgebra::Vector3;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -320,31 +321,26 @@ fn draw_frame(area: &Area, id: &str, f: &FrameItem, px: &impl Fn([f32; 2]) -> (i
 }
 
 /// Orthographic projection basis from a camera: right, up, forward.
-fn basis(s: &Space3D) -> ([f32; 3], [f32; 3], [f32; 3]) {
-    let sub = |a: [f32; 3], b: [f32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |a: [f32; 3], b: [f32; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let norm = |a: [f32; 3]| {
-        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt().max(1e-12);
-        [a[0] / n, a[1] / n, a[2] / n]
-    };
-    let f = norm(sub(s.eye.target, s.eye.position));
-    let r = norm(cross(f, s.eye.up));
-    let u = cross(r, f);
+fn basis(s: &Space3D) -> (Vector3<f32>, Vector3<f32>, Vector3<f32>) {
+    let f = (Vector3::from(s.eye.target) - Vector3::from(s.eye.position))
+        .try_normalize(1e-12)
+        .unwrap_or_else(|| -Vector3::z());
+    let r = f
+        .cross(&Vector3::from(s.eye.up))
+        .try_normalize(1e-12)
+        .unwrap_or_else(Vector3::x);
+    let u = r.cross(&f);
     (r, u, f)
 }
 
 fn draw_space(area: &Area, id: &str, s: &Space3D, (w, h): (i32, i32)) -> Result<(), PngError> {
     let (r, u, f) = basis(s);
-    let t = s.eye.target;
-    let dot = |a: [f32; 3], b: [f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let rel = |p: [f32; 3]| [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
-    let proj = |p: [f32; 3]| (dot(rel(p), r), dot(rel(p), u), dot(rel(p), f));
+    let t = Vector3::from(s.eye.target);
+    // Camera coordinates (right, up, depth) of a point.
+    let proj = |p: [f32; 3]| {
+        let d = Vector3::from(p) - t;
+        (d.dot(&r), d.dot(&u), d.dot(&f))
+    };
     let mut items: Vec<&Item3D> = s.statics.iter().collect();
     if let Some((_, frames)) = &s.animation
         && let Some((_, it)) = frames.get(s.png_frame.min(frames.len().saturating_sub(1)))

@@ -26,6 +26,7 @@
 
 use super::CasesError;
 use super::beam::BeamModel;
+use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// A labelled point at a node.
@@ -184,15 +185,20 @@ impl StructureModes {
 
     /// Largest extent of the undeformed structure (bounding-box diagonal).
     pub fn extent(&self) -> f64 {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
+        let (lo, hi) = self.bounds();
+        (hi - lo).norm().max(1e-12)
+    }
+
+    /// The corners of the nodes' bounding box.
+    pub fn bounds(&self) -> (Point3<f64>, Point3<f64>) {
+        let mut lo = Point3::from([f64::INFINITY; 3]);
+        let mut hi = Point3::from([f64::NEG_INFINITY; 3]);
         for p in &self.nodes {
-            for d in 0..3 {
-                lo[d] = lo[d].min(p[d]);
-                hi[d] = hi[d].max(p[d]);
-            }
+            let p = Point3::from(*p);
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
         }
-        (0..3).map(|d| (hi[d] - lo[d]).powi(2)).sum::<f64>().sqrt().max(1e-12)
+        (lo, hi)
     }
 
     /// Scale that makes mode `k`'s largest node translation `fraction` of the extent.
@@ -200,7 +206,7 @@ impl StructureModes {
         let max = self.modes[k]
             .shape
             .iter()
-            .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+            .map(|d| Vector3::from(*d).norm())
             .fold(0.0, f64::max);
         if max > 0.0 { fraction * self.extent() / max } else { 1.0 }
     }
@@ -250,12 +256,12 @@ pub fn from_beam(
                 .map(|n| [m.shape[6 * n], m.shape[6 * n + 1], m.shape[6 * n + 2]])
                 .collect();
             for &(t, _) in &ribs {
-                let u = shape[t];
-                let th = [m.shape[6 * t + 3], m.shape[6 * t + 4], m.shape[6 * t + 5]];
+                let u = Vector3::from(shape[t]);
+                let th = Vector3::new(m.shape[6 * t + 3], m.shape[6 * t + 4], m.shape[6 * t + 5]);
                 for sgn in [-1.0, 1.0] {
-                    // theta x (a, 0, 0) = (0, theta_z a, -theta_y a)
-                    let a = sgn * RIB_HALF_LENGTH_M;
-                    shape.push([u[0], u[1] + th[2] * a, u[2] - th[1] * a]);
+                    // A rib end at r = (±a, 0, 0) from the target moves by u + θ × r.
+                    let r = Vector3::new(sgn * RIB_HALF_LENGTH_M, 0.0, 0.0);
+                    shape.push((u + th.cross(&r)).into());
                 }
             }
             ShapeMode {

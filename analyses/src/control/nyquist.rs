@@ -33,6 +33,7 @@
 
 use super::ControlError;
 use super::transfer::{Transfer, det, matmul, plus_identity};
+use crate::fmt::short;
 use crate::linalg::c64;
 use crate::linalg::svd_small::singular_values;
 use crate::lti::ss::{StateSpace, feedback_loop};
@@ -125,6 +126,9 @@ pub struct NyquistResult {
     pub radius: f64,
     /// Imaginary-axis poles indented around: (ω_p, ε).
     pub indentations: Vec<(f64, f64)>,
+    /// The clusters of near-axis open-loop poles behind the indentations, each proved
+    /// free of closed-loop poles.
+    pub axis_clusters: Vec<AxisCluster>,
     /// The upper half of the contour, in order.
     #[serde(skip)]
     pub upper: Vec<ContourSample>,
@@ -175,8 +179,305 @@ fn wrap(a: f64) -> f64 {
     x
 }
 
+/// A cluster of open-loop poles on (or within rounding of) the imaginary axis, indented
+/// around by one disc.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisCluster {
+    /// Centre on the axis, $j\omega_c$ (rad/s, ≥ 0).
+    pub omega_rad_per_s: f64,
+    /// Indentation radius ε.
+    pub radius: f64,
+    /// Open-loop poles (of K and G, with multiplicity) inside the disc $|s - j\omega_c| < ε$.
+    pub poles: usize,
+    /// Largest distance of a member from the centre (the rounding spread).
+    pub spread: f64,
+    /// Poles of the realisations at the centre that $\det[I + KG]$ does not have (hidden
+    /// modes, closed-loop eigenvalues at the centre: no transfer-function test sees them).
+    pub hidden: usize,
+}
+
+/// Certified change of $\arg\det[I + KG]$ along one piece of a contour: the samples are
+/// bisected until the argument changes by at most `max_phase_step` over each half of an
+/// interval (see the module documentation). Accepted samples go to `out` when given.
+#[allow(clippy::too_many_arguments)]
+fn certified_arg(
+    lp: &Loop<'_>,
+    piece: &PathPiece,
+    opts: &NyquistOptions,
+    samples: &mut usize,
+    min_abs: &mut (f64, c64),
+    mut out: Option<&mut Vec<ContourSample>>,
+    total_before: f64,
+) -> Result<f64, ControlError> {
+    let mut eval = |s: c64, samples: &mut usize| -> c64 {
+        *samples += 1;
+        let f = lp.f(s);
+        if f.norm() < min_abs.0 {
+            *min_abs = (f.norm(), s);
+        }
+        f
+    };
+    let mut ts: Vec<f64> = (0..piece.n_initial)
+        .map(|k| piece.t0 + (piece.t1 - piece.t0) * k as f64 / (piece.n_initial - 1) as f64)
+        .collect();
+    ts.extend(piece.extra.iter().copied());
+    if piece.t1 >= piece.t0 {
+        ts.sort_by(|a, b| a.total_cmp(b));
+    } else {
+        ts.sort_by(|a, b| b.total_cmp(a));
+    }
+    ts.dedup();
+    let mut vals: Vec<(f64, c64)> = Vec::with_capacity(ts.len());
+    for &t in &ts {
+        let f = eval((piece.s_of)(t), samples);
+        vals.push((t, f));
+    }
+    let mut total = 0.0;
+    if let Some(o) = out.as_deref_mut()
+        && o.is_empty()
+    {
+        let (t, f) = vals[0];
+        o.push(ContourSample {
+            s: (piece.s_of)(t),
+            det: f,
+            piece: piece.kind,
+            winding_turns: total_before / (2.0 * PI),
+        });
+    }
+    let bad = |z: c64| !(z.norm() > 0.0 && z.norm().is_finite());
+    for w in vals.windows(2) {
+        let mut stack = vec![(w[0], w[1])];
+        while let Some(((ta, fa), (tb, fb))) = stack.pop() {
+            if *samples > opts.max_samples {
+                return Err(ControlError::NotCertified(format!(
+                    "more than {} evaluations of det were needed",
+                    opts.max_samples
+                )));
+            }
+            let tm = 0.5 * (ta + tb);
+            let fm = eval((piece.s_of)(tm), samples);
+            if bad(fa) || bad(fb) || bad(fm) {
+                let s = (piece.s_of)(tm);
+                return Err(ControlError::NotCertified(format!(
+                    "det[I + KG] is zero or not finite near s = {} {}j",
+                    short(s.re, 6),
+                    signed(s.im)
+                )));
+            }
+            let (d1, d2) = (wrap((fm / fa).arg()), wrap((fb / fm).arg()));
+            if d1.abs() <= opts.max_phase_step_rad && d2.abs() <= opts.max_phase_step_rad {
+                for (t, f, d) in [(tm, fm, d1), (tb, fb, d2)] {
+                    total += d;
+                    if let Some(o) = out.as_deref_mut() {
+                        o.push(ContourSample {
+                            s: (piece.s_of)(t),
+                            det: f,
+                            piece: piece.kind,
+                            winding_turns: (total_before + total) / (2.0 * PI),
+                        });
+                    }
+                }
+            } else {
+                if (tb - ta).abs() <= 1e-13 * ta.abs().max(tb.abs()).max(1.0) {
+                    let s = (piece.s_of)(tm);
+                    return Err(ControlError::NotCertified(format!(
+                        "|det[I + KG]| = {} changes argument faster than the parameter can resolve near s = {} {}j (a closed-loop pole on the contour)",
+                        short(fm.norm(), 3),
+                        short(s.re, 6),
+                        signed(s.im)
+                    )));
+                }
+                stack.push(((tm, fm), (tb, fb)));
+                stack.push(((ta, fa), (tm, fm)));
+            }
+        }
+    }
+    Ok(total)
+}
+
+fn signed(x: f64) -> String {
+    if x < 0.0 {
+        format!("− {}", short(-x, 6))
+    } else {
+        format!("+ {}", short(x, 6))
+    }
+}
+
+/// Groups the near-axis poles into clusters and sizes each indentation so that no
+/// closed-loop pole lies inside it, verified by the argument principle on the full circle
+/// $|s - j\omega_c| = ε$: its winding number is $Z_\text{in} - P_\text{in}$ with $P_\text{in}$
+/// the open-loop poles inside, so a winding of $-P_\text{in}$ proves $Z_\text{in} = 0$.
+/// Otherwise ε shrinks tenfold (at most three times, never below ten times the cluster's
+/// rounding spread); if a closed-loop pole is still inside, the count is refused.
+#[allow(clippy::too_many_arguments)]
+fn axis_clusters(
+    lp: &Loop<'_>,
+    all: &[c64],
+    delta: f64,
+    w_ref: f64,
+    opts: &NyquistOptions,
+    samples: &mut usize,
+    min_abs: &mut (f64, c64),
+    hidden_at: &dyn Fn(c64, f64) -> usize,
+) -> Result<Vec<AxisCluster>, ControlError> {
+    // Near-axis poles in the closed upper half plane (the lower half mirrors them).
+    let mut near: Vec<c64> = all
+        .iter()
+        .filter(|l| l.re.abs() <= delta && l.im >= -delta)
+        .copied()
+        .collect();
+    near.sort_by(|a, b| a.im.total_cmp(&b.im));
+    let mut groups: Vec<Vec<c64>> = Vec::new();
+    for l in near {
+        let join = groups.last().is_some_and(|g| {
+            let last = g.last().map_or(0.0, |x| x.im);
+            l.im - last <= (100.0 * delta).max(1e-7 * l.im.abs())
+        });
+        if join {
+            groups.last_mut().expect("non-empty").push(l);
+        } else {
+            groups.push(vec![l]);
+        }
+    }
+    // A cluster within reach of the origin is centred at the origin.
+    let centre = |g: &[c64]| {
+        let lo = g.first().map_or(0.0, |x| x.im);
+        if lo <= 100.0 * delta {
+            0.0
+        } else {
+            g.iter().map(|x| x.im).sum::<f64>() / g.len() as f64
+        }
+    };
+    let centres: Vec<f64> = groups.iter().map(|g| centre(g)).collect();
+    let mut out = Vec::new();
+    for (k, g) in groups.iter().enumerate() {
+        let wc = centres[k];
+        let c = c64::new(0.0, wc);
+        // Members: the group, plus (for the origin) the mirrored lower-half poles.
+        let spread = all
+            .iter()
+            .filter(|l| {
+                (**l - c).norm() <= (100.0 * delta).max(2.0 * g.iter().map(|x| (*x - c).norm()).fold(0.0, f64::max))
+            })
+            .map(|l| (*l - c).norm())
+            .fold(0.0, f64::max);
+        let members = |r: f64| all.iter().filter(|l| (**l - c).norm() < r).count();
+        // The nearest pole that is not a member bounds ε from above.
+        let nearest_other = all
+            .iter()
+            .map(|l| (*l - c).norm())
+            .filter(|&d| d > spread * (1.0 + 1e-12) + f64::MIN_POSITIVE)
+            .fold(f64::INFINITY, f64::min);
+        let mut cap = 0.3 * nearest_other;
+        if k + 1 < centres.len() {
+            cap = cap.min(0.3 * (centres[k + 1] - wc));
+        }
+        if k > 0 {
+            cap = cap.min(0.3 * (wc - centres[k - 1]));
+        }
+        let floor = 10.0 * spread;
+        let eps = (opts.indentation_rel * if wc > 0.0 { wc } else { w_ref })
+            .max(floor)
+            .min(cap);
+        if eps < floor {
+            return Err(ControlError::NotCertified(format!(
+                "the open-loop poles near s = {}j spread over {} but another pole lies {} away: no indentation separates them",
+                short(wc, 6),
+                short(spread, 3),
+                short(nearest_other, 3)
+            )));
+        }
+        // Windings of det on circles of radius ε, ε/10, ε/100, ε/1000 (above the floor):
+        // W(r) = Z(r) − P_det, with P_det ≤ P(r) the open-loop poles of K and G inside
+        // (fewer when a pole of the realisation is cancelled in det: a hidden mode).
+        let mut radii = vec![eps];
+        while radii.len() < 4 && radii[radii.len() - 1] / 10.0 > floor {
+            let r = radii[radii.len() - 1] / 10.0;
+            radii.push(r);
+        }
+        let mut windings: Vec<i64> = Vec::new();
+        let mut accepted = None;
+        for &r in &radii {
+            let circle = PathPiece {
+                kind: Piece::Indentation,
+                t0: 0.0,
+                t1: 2.0 * PI,
+                s_of: Box::new(move |th| c64::new(r * th.cos(), wc + r * th.sin())),
+                extra: vec![],
+                n_initial: 65,
+            };
+            let turns = certified_arg(lp, &circle, opts, samples, min_abs, None, 0.0)? / (2.0 * PI);
+            let w = turns.round();
+            if (turns - w).abs() > 1e-6 {
+                return Err(ControlError::NotCertified(format!(
+                    "the winding around the axis pole at {}j is {} turns, not an integer",
+                    short(wc, 6),
+                    short(turns, 6)
+                )));
+            }
+            let w = w as i64;
+            windings.push(w);
+            let p_in = members(r) as i64;
+            // Z(r) = W + P_det ≤ W + P(r): W = −P(r) proves Z(r) = 0.
+            if w + p_in == 0 {
+                accepted = Some((r, members(r), 0));
+                break;
+            }
+            if w + p_in < 0 {
+                return Err(ControlError::NotCertified(format!(
+                    "around the open-loop axis pole at {}j det[I + KG] winds {w} times with only {p_in} poles of K and G inside",
+                    short(wc, 6)
+                )));
+            }
+        }
+        if accepted.is_none() {
+            // The excess W + P is the same on every circle: no zero of det in the annulus
+            // down to the smallest radius, so the excess is either closed-loop poles within
+            // that radius of the centre or poles of the realisation that det does not have
+            // (a hidden mode, which stays a closed-loop eigenvalue at the centre). Only the
+            // closed-loop eigenvalues tell the two apart: accept when as many of them sit
+            // at the centre to rounding as the excess.
+            let last = radii.len() - 1;
+            let excess = windings[last] + members(radii[last]) as i64;
+            let constant = windings.len() == radii.len()
+                && radii.len() >= 2
+                && radii
+                    .iter()
+                    .zip(&windings)
+                    .all(|(r, w)| *w + members(*r) as i64 == excess);
+            if constant && hidden_at(c, (100.0 * delta).max(spread * 2.0)) as i64 >= excess {
+                accepted = Some((radii[0], members(radii[0]), excess as usize));
+            }
+        }
+        match accepted {
+            Some((r, poles, hidden)) => out.push(AxisCluster {
+                omega_rad_per_s: wc,
+                radius: r,
+                poles,
+                spread,
+                hidden,
+            }),
+            None => {
+                return Err(ControlError::NotCertified(format!(
+                    "a closed-loop pole lies within {} of the open-loop axis pole at s = {}j (rounding spread {}): it cannot be placed inside or outside the contour",
+                    short(radii[radii.len() - 1], 3),
+                    short(wc, 6),
+                    short(spread, 3)
+                )));
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Certified Nyquist count for the loop $u = -K(s)y$ around `plant` $G$ ($p\times m$) with
 /// `comp` $K$ ($m\times p$).
+///
+/// Open-loop poles within $\delta = \sqrt{u}\,\max|\lambda|$ (or $\sqrt{u}\,\lVert A\rVert_F$
+/// when every pole is at rounding level) of the imaginary axis (rigid-body poles a realisation gives as
+/// $-3\cdot10^{-18}$ or $\pm1.4\cdot10^{-8}j$, undamped modes) are clustered and indented
+/// around; [`axis_clusters`] proves that no closed-loop pole lies inside an indentation
+/// or refuses the count.
 pub fn nyquist(
     plant: &dyn Transfer,
     comp: &dyn Transfer,
@@ -192,38 +493,61 @@ pub fn nyquist(
     }
     let lp = Loop { plant, comp, m, p };
     let all: Vec<c64> = plant.poles().iter().chain(comp.poles()).copied().collect();
-    let scale = all.iter().map(|l| l.norm()).fold(0.0, f64::max).max(1e-300);
-    let on_axis = |l: &c64| l.re.abs() <= 1e-12 * l.norm().max(1e-12 * scale);
-    let open_loop_unstable_poles = all.iter().filter(|l| l.re > 0.0 && !on_axis(l)).count();
-    // Distinct imaginary-axis poles in the upper half (ω_p ≥ 0).
-    let mut axis_w: Vec<f64> = all
-        .iter()
-        .filter(|l| on_axis(l) && l.im >= -1e-12 * scale)
-        .map(|l| l.im.max(0.0))
-        .collect();
-    axis_w.sort_by(|a, b| a.total_cmp(b));
-    axis_w.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * scale.max(1.0));
+    if all.iter().any(|l| !(l.re.is_finite() && l.im.is_finite())) {
+        return Err(ControlError::InvalidModel("an open-loop pole is not finite".into()));
+    }
+    // Rounding of a double eigenvalue is of order √u·‖A‖; the pole magnitudes measure the
+    // system unless every pole is at that level (a pure multiple integrator), when ‖A‖
+    // itself does.
+    let pole_scale = all.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let sqrt_u = f64::EPSILON.sqrt();
+    let scale = if pole_scale > 0.0 {
+        let a_scale = plant.state_space().a.norm_l2().max(comp.state_space().a.norm_l2());
+        if pole_scale > sqrt_u * a_scale {
+            pole_scale
+        } else {
+            a_scale
+        }
+    } else {
+        plant.state_space().a.norm_l2().max(comp.state_space().a.norm_l2())
+    }
+    .max(f64::MIN_POSITIVE);
+    let delta = sqrt_u * scale;
     let nonzero_min = all
         .iter()
         .map(|l| l.norm())
-        .filter(|&r| r > 1e-12 * scale)
+        .filter(|&r| r > 100.0 * delta)
         .fold(f64::INFINITY, f64::min);
-    let w_ref = if nonzero_min.is_finite() { nonzero_min } else { 1.0 };
-    // Indentation radii: relative to ω_p (or to the smallest pole for the origin), and below
-    // a tenth of the distance to neighbouring axis poles.
-    let mut indentations: Vec<(f64, f64)> = Vec::new();
-    for (k, &w) in axis_w.iter().enumerate() {
-        let mut eps = opts.indentation_rel * if w > 0.0 { w } else { w_ref };
-        if k + 1 < axis_w.len() {
-            eps = eps.min(0.1 * (axis_w[k + 1] - w));
-        }
-        if k > 0 {
-            eps = eps.min(0.1 * (w - axis_w[k - 1]));
-        }
-        indentations.push((w, eps));
-    }
+    let w_ref = if nonzero_min.is_finite() {
+        nonzero_min
+    } else {
+        scale.max(1.0)
+    };
+    let mut samples = 0usize;
+    let mut min_abs = (f64::INFINITY, c64::new(0.0, 0.0));
+    // Closed-loop eigenvalues, only if a cluster needs them to tell a hidden mode from a
+    // closed-loop pole next to an axis pole.
+    let closed_loop: std::cell::OnceCell<Vec<c64>> = std::cell::OnceCell::new();
+    let hidden_at = |c: c64, r: f64| -> usize {
+        let ev = closed_loop.get_or_init(|| {
+            feedback_loop(&plant.state_space(), &comp.state_space())
+                .ok()
+                .and_then(|cl| poles(&cl.a).ok())
+                .unwrap_or_default()
+        });
+        ev.iter().filter(|l| (**l - c).norm() <= r).count()
+    };
+    let clusters = axis_clusters(&lp, &all, delta, w_ref, opts, &mut samples, &mut min_abs, &hidden_at)?;
+    let inside = |l: &c64| {
+        clusters.iter().any(|c| {
+            (*l - c64::new(0.0, c.omega_rad_per_s)).norm() < c.radius
+                || (*l - c64::new(0.0, -c.omega_rad_per_s)).norm() < c.radius
+        })
+    };
+    let open_loop_unstable_poles = all.iter().filter(|l| l.re > 0.0 && !inside(l)).count();
+    let indentations: Vec<(f64, f64)> = clusters.iter().map(|c| (c.omega_rad_per_s, c.radius)).collect();
     // Radius of the arc.
-    let mut radius = 10.0 * scale.max(1.0);
+    let mut radius = 10.0 * pole_scale.max(1.0);
     let arc_ok = |r: f64| {
         (0..=16).all(|k| {
             let th = FRAC_PI_2 * k as f64 / 16.0;
@@ -237,7 +561,8 @@ pub fn nyquist(
         tries += 1;
         if tries > 200 {
             return Err(ControlError::NotCertified(format!(
-                "σ_max[K(s)G(s)] does not fall below 1/2 on any arc |s| = R up to {radius:.3e}: the loop is not strictly proper"
+                "σ_max[K(s)G(s)] does not fall below 1/2 on any arc |s| = R up to {}: the loop is not strictly proper",
+                short(radius, 3)
             )));
         }
     }
@@ -301,103 +626,24 @@ pub fn nyquist(
         n_initial: 33,
     });
     // Certified traversal.
-    let mut samples = 0usize;
     let mut total = 0.0f64;
     let mut by_piece = [0.0f64; 3];
-    let mut min_abs = (f64::INFINITY, c64::new(0.0, 0.0));
     let mut upper: Vec<ContourSample> = Vec::new();
-    let eval = |s: c64, samples: &mut usize, min_abs: &mut (f64, c64)| -> c64 {
-        *samples += 1;
-        let f = lp.f(s);
-        if f.norm() < min_abs.0 {
-            *min_abs = (f.norm(), s);
-        }
-        f
-    };
     for piece in &pieces {
-        let mut ts: Vec<f64> = (0..piece.n_initial)
-            .map(|k| piece.t0 + (piece.t1 - piece.t0) * k as f64 / (piece.n_initial - 1) as f64)
-            .collect();
-        ts.extend(piece.extra.iter().copied());
-        if piece.t1 >= piece.t0 {
-            ts.sort_by(|a, b| a.total_cmp(b));
-        } else {
-            ts.sort_by(|a, b| b.total_cmp(a));
-        }
-        ts.dedup();
-        let mut vals: Vec<(f64, c64)> = Vec::with_capacity(ts.len());
-        for &t in &ts {
-            let f = eval((piece.s_of)(t), &mut samples, &mut min_abs);
-            vals.push((t, f));
-        }
-        let idx = match piece.kind {
+        let d = certified_arg(&lp, piece, opts, &mut samples, &mut min_abs, Some(&mut upper), total)?;
+        total += d;
+        by_piece[match piece.kind {
             Piece::Indentation => 1,
             Piece::Axis => 0,
             Piece::Arc => 2,
-        };
-        // Refine each interval with an explicit stack (left-to-right order preserved).
-        if upper.is_empty() {
-            let (t, f) = vals[0];
-            upper.push(ContourSample {
-                s: (piece.s_of)(t),
-                det: f,
-                piece: piece.kind,
-                winding_turns: 0.0,
-            });
-        }
-        for w in vals.windows(2) {
-            let mut stack = vec![(w[0], w[1])];
-            while let Some(((ta, fa), (tb, fb))) = stack.pop() {
-                if samples > opts.max_samples {
-                    return Err(ControlError::NotCertified(format!(
-                        "more than {} evaluations of det were needed",
-                        opts.max_samples
-                    )));
-                }
-                let tm = 0.5 * (ta + tb);
-                let fm = eval((piece.s_of)(tm), &mut samples, &mut min_abs);
-                let (d1, d2) = (wrap((fm / fa).arg()), wrap((fb / fm).arg()));
-                let bad = |z: c64| !(z.norm() > 0.0 && z.norm().is_finite());
-                if bad(fa) || bad(fb) || bad(fm) {
-                    let s = (piece.s_of)(tm);
-                    return Err(ControlError::NotCertified(format!(
-                        "det[I + KG] is zero or not finite near s = {:.6e} {:+.6e}j",
-                        s.re, s.im
-                    )));
-                }
-                if d1.abs() <= opts.max_phase_step_rad && d2.abs() <= opts.max_phase_step_rad {
-                    for (t, f, d) in [(tm, fm, d1), (tb, fb, d2)] {
-                        total += d;
-                        by_piece[idx] += d;
-                        upper.push(ContourSample {
-                            s: (piece.s_of)(t),
-                            det: f,
-                            piece: piece.kind,
-                            winding_turns: total / (2.0 * PI),
-                        });
-                    }
-                } else {
-                    if (tb - ta).abs() <= 1e-13 * ta.abs().max(tb.abs()).max(1.0) {
-                        let s = (piece.s_of)(tm);
-                        return Err(ControlError::NotCertified(format!(
-                            "|det[I + KG]| = {:.3e} changes argument faster than the parameter can resolve near s = {:.6e} {:+.6e}j (a closed-loop pole on the contour)",
-                            fm.norm(),
-                            s.re,
-                            s.im
-                        )));
-                    }
-                    // Right half first on the stack so the left half is processed next.
-                    stack.push(((tm, fm), (tb, fb)));
-                    stack.push(((ta, fa), (tm, fm)));
-                }
-            }
-        }
+        }] += d;
     }
     let n_real = total / PI;
     let encirclements = n_real.round();
     if (n_real - encirclements).abs() > 1e-6 {
         return Err(ControlError::NotCertified(format!(
-            "the change of argument over the upper half, {n_real} π, is not a multiple of π"
+            "the change of argument over the upper half, {} π, is not a multiple of π",
+            short(n_real, 6)
         )));
     }
     let encirclements = encirclements as i64;
@@ -421,6 +667,7 @@ pub fn nyquist(
         samples,
         radius,
         indentations,
+        axis_clusters: clusters,
         upper,
     })
 }

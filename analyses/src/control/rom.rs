@@ -127,7 +127,11 @@ pub fn select_rom(truth: &ModalModel, cutoff_rad_per_s: f64, rel_tol: f64) -> Re
     }
     let kept: Vec<u32> = ranking.iter().filter(|r| r.kept).map(|r| r.id).collect();
     if kept.is_empty() {
-        let lowest = truth.modes.iter().map(|m| m.omega_rad_per_s).fold(f64::INFINITY, f64::min);
+        let lowest = truth
+            .modes
+            .iter()
+            .map(|m| m.omega_rad_per_s)
+            .fold(f64::INFINITY, f64::min);
         // Name the setting that removed the modes: the cutoff if every mode is above it.
         return Err(if lowest > cutoff_rad_per_s {
             ControlError::InvalidOption {

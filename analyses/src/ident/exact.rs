@@ -536,8 +536,12 @@ impl ExpectedLikelihood {
         let (rk, rl) = (self.residue(&mk.theta), self.residue(&ml.theta));
         let dk: Vec<Vec<f64>> = (0..mk.theta.len()).map(|a| self.d_residue(&mk.theta, a)).collect();
         let dl: Vec<Vec<f64>> = (0..ml.theta.len()).map(|a| self.d_residue(&ml.theta, a)).collect();
-        let rows: Vec<usize> = (0..self.index[k].len()).filter(|&s| self.index[k][s].is_some()).collect();
-        let cols: Vec<usize> = (0..self.index[l].len()).filter(|&s| self.index[l][s].is_some()).collect();
+        let rows: Vec<usize> = (0..self.index[k].len())
+            .filter(|&s| self.index[k][s].is_some())
+            .collect();
+        let cols: Vec<usize> = (0..self.index[l].len())
+            .filter(|&s| self.index[l][s].is_some())
+            .collect();
         let b_rr = self.beta(&rk, &rl);
         Mat::from_fn(rows.len(), cols.len(), |i, j| {
             let (s, t) = (rows[i], cols[j]);

@@ -256,11 +256,14 @@ mod tests {
         let sizes = [5usize, 3, 6, 4];
         let n: usize = sizes.iter().sum();
         let mut full = Mat::<f64>::zeros(n, n);
-        let offs: Vec<usize> = sizes.iter().scan(0, |s, x| {
-            let o = *s;
-            *s += x;
-            Some(o)
-        }).collect();
+        let offs: Vec<usize> = sizes
+            .iter()
+            .scan(0, |s, x| {
+                let o = *s;
+                *s += x;
+                Some(o)
+            })
+            .collect();
         // Diagonally dominant, symmetric, block tridiagonal.
         for (bi, &o) in offs.iter().enumerate() {
             for i in 0..sizes[bi] {

@@ -16,8 +16,8 @@
 //! | 6-7 | $100(\sigma_\text{exact}/\sigma_\text{approx} - 1)$ | advanced | ±0.3 points |
 
 use super::approx::{ModeAccuracy, approximate_errors};
-use super::fisher::{BLOCK_MODES, FisherErrors, exact_errors_at_truth};
 use super::exact::{ExactOptions, ExpectedLikelihood};
+use super::fisher::{BLOCK_MODES, FisherErrors, exact_errors_at_truth};
 use super::{IdentError, NoiseSetup, ParamKind, Source};
 use crate::model::ModalModel;
 use crate::printed::errors::{Cell, Channels, PrintedErrorTable, WorstCaseTables};

@@ -70,6 +70,7 @@ fn stein_2xm(a: &Mat<f64>, m: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>, Likel
     if !x.norm_max().is_finite() {
         return Err(LikelihoodError::Linalg(crate::linalg::LinalgError::Singular {
             what: "Stein operator (λ(A)·λ(M) ≈ 1)",
+            detail: String::new(),
         }));
     }
     Ok(Mat::from_fn(2, mm, |i, j| x[(i + 2 * j, 0)]))
@@ -186,6 +187,7 @@ impl KalmanLikelihood {
         let llt = s.llt(faer::Side::Lower).map_err(|_| {
             LikelihoodError::Linalg(crate::linalg::LinalgError::Singular {
                 what: "residual covariance S",
+                detail: String::new(),
             })
         })?;
         let l = llt.L();

@@ -45,6 +45,7 @@ pub fn mean_nll(
     let llt = s.llt(faer::Side::Lower).map_err(|_| {
         LikelihoodError::Linalg(crate::linalg::LinalgError::Singular {
             what: "residual covariance S",
+            detail: String::new(),
         })
     })?;
     let log_det: f64 = (0..no).map(|i| 2.0 * llt.L()[(i, i)].ln()).sum();

@@ -32,10 +32,12 @@ pub enum LinalgError {
         detail: String,
     },
     /// The equation has no unique solution.
-    #[error("no unique solution: {what}")]
+    #[error("no unique solution: {what}{detail}")]
     Singular {
         /// Which operator is singular.
         what: &'static str,
+        /// The eigenvalues that make it singular (empty, or starting with ": ").
+        detail: String,
     },
     /// A Schur decomposition failed.
     #[error("real Schur form of {0}: {1}")]

@@ -354,11 +354,13 @@ impl SylvesterSolver {
         if negate {
             r = -r;
         }
+        self.check_separation(kind)?;
         solve_quasi_triangular(&self.a, &self.b, &mut r, kind).map_err(|_| LinalgError::Singular {
             what: match kind {
                 Kind::Continuous => "Sylvester operator (λ_i(A) + λ_j(B) ≈ 0)",
                 Kind::Discrete => "Stein operator (λ_i(A)·λ_j(B) ≈ 1)",
             },
+            detail: String::new(),
         })?;
         if symmetric {
             symmetrize(&mut r);
@@ -366,6 +368,70 @@ impl SylvesterSolver {
         } else {
             Ok(u * &r * v.transpose())
         }
+    }
+
+    /// Refuses an equation whose operator is singular to rounding, from the Schur spectra:
+    /// $AX + XB^\mathsf{T}$ has eigenvalues $\lambda_i + \mu_j$, $X - AXB^\mathsf{T}$ has
+    /// $1 - \lambda_i\mu_j$ (complex pairs included, so a Lyapunov equation with
+    /// $\lambda_i + \bar\lambda_j = 0$ and a Stein equation with $\lambda_i\bar\lambda_j = 1$
+    /// — a rotation — are caught). The block pivots alone miss these when rounding leaves
+    /// a pivot of order $u$ that passes as nonzero and the "solution" has norm $1/u$.
+    /// Threshold: $|\cdot| \le 10\,(m + n)\,u\,\max(1, |\lambda_i|, |\mu_j|)$
+    /// (continuous) or $\max(1, |\lambda_i\mu_j|)$ (discrete).
+    fn check_separation(&self, kind: Kind) -> Result<(), LinalgError> {
+        let la = self.a.eigenvalues();
+        let lb = if self.lyapunov {
+            la.clone()
+        } else {
+            self.b.eigenvalues()
+        };
+        let tol = 10.0 * (la.len() + lb.len()) as f64 * f64::EPSILON;
+        for &(ar, ai) in &la {
+            for &(br, bi) in &lb {
+                let (sep, scale) = match kind {
+                    Kind::Continuous => ((ar + br).hypot(ai + bi), 1f64.max(ar.hypot(ai)).max(br.hypot(bi))),
+                    Kind::Discrete => {
+                        let (pr, pi) = (ar * br - ai * bi, ar * bi + ai * br);
+                        ((1.0 - pr).hypot(pi), 1f64.max(pr.hypot(pi)))
+                    }
+                };
+                if sep <= tol * scale {
+                    let z = |r: f64, i: f64| {
+                        if i == 0.0 {
+                            crate::fmt::short(r, 6)
+                        } else {
+                            format!(
+                                "{} {} {}j",
+                                crate::fmt::short(r, 6),
+                                if i < 0.0 { "−" } else { "+" },
+                                crate::fmt::short(i.abs(), 6)
+                            )
+                        }
+                    };
+                    return Err(LinalgError::Singular {
+                        what: match kind {
+                            Kind::Continuous => "Sylvester/Lyapunov operator",
+                            Kind::Discrete => "Stein operator",
+                        },
+                        detail: match kind {
+                            Kind::Continuous => format!(
+                                ": eigenvalues λ = {} of A and μ = {} of B have λ + μ = 0 to rounding ({})",
+                                z(ar, ai),
+                                z(br, bi),
+                                crate::fmt::short(sep, 2)
+                            ),
+                            Kind::Discrete => format!(
+                                ": eigenvalues λ = {} of A and μ = {} of B have λ·μ = 1 to rounding (|1 − λμ| = {}): eigenvalues on the unit circle",
+                                z(ar, ai),
+                                z(br, bi),
+                                crate::fmt::short(sep, 2)
+                            ),
+                        },
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Solves $AX + XB^\mathsf{T} + C = 0$.
@@ -617,6 +683,47 @@ mod tests {
                 / ((ad.norm_l2() * bd.norm_l2() + 1.0) * x.norm_l2() + c.norm_l2());
             assert!(res <= 1e-12, "discrete {m}x{n}: {res:e}");
         }
+    }
+
+    #[test]
+    fn singular_stein_with_unit_circle_pairs() {
+        // A rotation by 0.4 rad: λ = e^{±0.4j}, λ·λ̄ = 1, so X = AXAᵀ + I has no solution
+        // (scipy returns ‖X‖ ≈ 5e15 here).
+        let (c, s) = (0.4f64.cos(), 0.4f64.sin());
+        let a = Mat::from_fn(2, 2, |i, j| [[c, -s], [s, c]][i][j]);
+        let q = Mat::<f64>::identity(2, 2);
+        let e = dlyap(&a, &q).unwrap_err();
+        assert!(matches!(e, LinalgError::Singular { .. }), "{e}");
+        assert!(e.to_string().contains("unit circle"), "{e}");
+        // Embedded in a larger stable system, with the pair rotated by a random
+        // orthogonal similarity: still caught.
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let n = 7;
+        let mut a7 = Mat::<f64>::zeros(n, n);
+        for i in 0..n {
+            a7[(i, i)] = 0.3 * (rng.random::<f64>() - 0.5);
+        }
+        a7[(0, 0)] = c;
+        a7[(0, 1)] = -s;
+        a7[(1, 0)] = s;
+        a7[(1, 1)] = c;
+        let qr = random(&mut rng, n, n).qr();
+        let u = qr.compute_Q();
+        let a7 = &u * &a7 * u.transpose();
+        assert!(matches!(
+            dlyap(&a7, &Mat::identity(n, n)),
+            Err(LinalgError::Singular { .. })
+        ));
+        // An undamped oscillator: λ + λ̄ = 0 for the continuous equation.
+        let osc = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-4.0, 0.0]][i][j]);
+        let e = lyap(&osc, &q).unwrap_err();
+        assert!(e.to_string().contains("λ + μ = 0"), "{e}");
+        // Slightly inside the unit circle: solvable, with an absolute residual at rounding.
+        let r = 0.999;
+        let ar = &a * r;
+        let x = dlyap(&ar, &q).unwrap();
+        let res = &ar * &x * ar.transpose() - &x + &q;
+        assert!(res.norm_l2() <= 1e-12 * x.norm_l2(), "{}", res.norm_l2());
     }
 
     #[test]

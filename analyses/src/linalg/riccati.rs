@@ -71,6 +71,139 @@ pub struct RiccatiDiagnostics {
     pub refinement_steps: usize,
     /// Method name.
     pub method: &'static str,
+    /// Absolute residual $\|\mathcal{R}(X)\|_F$ of the problem as given (original
+    /// coordinates, after undoing any balancing).
+    pub abs_residual: f64,
+    /// The symplectic balancing applied (smallest and largest diagonal scale
+    /// $x = D\tilde x$), or (1, 1) when none was needed.
+    pub balancing: (f64, f64),
+}
+
+/// Symplectic balancing of the Hamiltonian $\begin{bmatrix}A & -G\\ -Q & -A^\mathsf{T}\end{bmatrix}$
+/// (Benner 2000): a diagonal $D$ of powers of two such that in $\tilde A = D^{-1}AD$,
+/// $\tilde G = D^{-1}GD^{-1}$, $\tilde Q = DQD$ row $i$ of $[\tilde A\ \tilde G]$ and column
+/// $i$ of $[\tilde A;\ \tilde Q]$ have comparable norms (Osborne's iteration, LAPACK
+/// `DGEBAL`'s criterion). The CARE and the DARE in $\tilde{\ }$ coordinates have the
+/// solution $\tilde X = DXD$. Returns $D$'s diagonal, all ones when no entry would move
+/// by more than a factor $2^3$ (well-scaled problems are solved as given).
+fn symplectic_balance(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut d = vec![1.0f64; n];
+    for _sweep in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                if j != i {
+                    c += (a[(j, i)] * d[i] / d[j]).abs();
+                    r += (a[(i, j)] * d[j] / d[i]).abs();
+                }
+                c += (q[(j, i)] * d[j] * d[i]).abs();
+                r += (g[(i, j)] / (d[i] * d[j])).abs();
+            }
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+                continue;
+            }
+            // f = 2^k with c·f ≈ r/f.
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / 2.0 && f < 2f64.powi(60) {
+                f *= 2.0;
+                cc *= 2.0;
+                rr /= 2.0;
+            }
+            while cc > 2.0 * rr && f > 2f64.powi(-60) {
+                f /= 2.0;
+                cc /= 2.0;
+                rr *= 2.0;
+            }
+            if (cc + rr) < 0.95 * (c + r) {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    if d.iter().all(|x| x.log2().abs() <= 3.0) {
+        vec![1.0; n]
+    } else {
+        d
+    }
+}
+
+/// Solves a CARE (`continuous`) or DARE in $G$-form after symplectic balancing; the
+/// solution, closed loop and residuals are those of the problem as given.
+fn solve_balanced(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>, continuous: bool) -> Result<RiccatiSolution, LinalgError> {
+    let d = symplectic_balance(a, g, q);
+    if d.iter().all(|x| *x == 1.0) {
+        return if continuous {
+            care_core(a, g, q)
+        } else {
+            dare_core(a, g, q)
+        };
+    }
+    let n = a.nrows();
+    let at = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+    let gt = Mat::from_fn(n, n, |i, j| g[(i, j)] / (d[i] * d[j]));
+    let qt = Mat::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]);
+    let mut sol = if continuous {
+        care_core(&at, &gt, &qt)
+    } else {
+        dare_core(&at, &gt, &qt)
+    }
+    .map_err(|e| match e {
+        LinalgError::NoStabilizingSolution { reason } => LinalgError::NoStabilizingSolution {
+            reason: format!(
+                "{reason} (after balancing the badly scaled problem by 2^{} .. 2^{})",
+                d.iter().map(|x| x.log2()).fold(f64::INFINITY, f64::min),
+                d.iter().map(|x| x.log2()).fold(f64::NEG_INFINITY, f64::max)
+            ),
+        },
+        other => other,
+    })?;
+    // X = D⁻¹ X̃ D⁻¹; closed loop A − GX = D (Ã − G̃X̃) D⁻¹ (DARE likewise).
+    sol.x = symmetrize(&Mat::from_fn(n, n, |i, j| sol.x[(i, j)] / (d[i] * d[j])));
+    sol.closed_loop = Mat::from_fn(n, n, |i, j| sol.closed_loop[(i, j)] * d[i] / d[j]);
+    let (res, rel) = if continuous {
+        let r = care_residual(a, g, q, &sol.x);
+        let rel = care_rel(a, g, q, &sol.x, &r);
+        (r, rel)
+    } else {
+        let (r, _) = dare_residual(a, g, q, &sol.x);
+        let rel = dare_rel(a, q, &sol.x, &r);
+        (r, rel)
+    };
+    sol.diagnostics.abs_residual = fro(&res);
+    // The condition of the problem as given (Byers' estimate is not invariant under the
+    // diagonal similarity; balancing improves the accuracy reached, not the sensitivity of
+    // X to norm-wise perturbations of the given data).
+    let ac = &sol.closed_loop;
+    let xn = fro(&sol.x).max(f64::MIN_POSITIVE);
+    let inv_norm = (|| {
+        let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
+        let s_ac = SylvesterSolver::lyapunov(ac)?;
+        if continuous {
+            inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))
+        } else {
+            inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))
+        }
+    })()
+    .unwrap_or(f64::INFINITY);
+    sol.diagnostics.condition_estimate = if continuous {
+        inv_norm * (fro(q) + 2.0 * fro(a) * xn + fro(g) * xn * xn) / xn
+    } else {
+        inv_norm * (fro(q) + fro(a).powi(2) * xn * (1.0 + fro(g) * xn)) / xn
+    };
+    // The balanced problem's relative residual is the meaningful one (rounding in the
+    // given coordinates is amplified by the scaling); keep the larger of the two.
+    sol.diagnostics.rel_residual = sol.diagnostics.rel_residual.max(rel.min(1.0));
+    sol.diagnostics.balancing = (
+        d.iter().copied().fold(f64::INFINITY, f64::min),
+        d.iter().copied().fold(0.0, f64::max),
+    );
+    Ok(sol)
 }
 
 /// A stabilising Riccati solution.
@@ -255,7 +388,7 @@ pub fn care_g(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolutio
     }
     check_symmetric("G", g)?;
     check_symmetric("Q", q)?;
-    care_core(a, &symmetrize(g), &symmetrize(q))
+    solve_balanced(a, &symmetrize(g), &symmetrize(q), true)
 }
 
 fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution, LinalgError> {
@@ -272,6 +405,8 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
                 iterations: 0,
                 refinement_steps: 0,
                 method: "sign function",
+                abs_residual: 0.0,
+                balancing: (1.0, 1.0),
             },
         });
     }
@@ -388,12 +523,21 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
     check_residual("CARE", rel)?;
     let ac = a - g * &x;
     let abscissa = spectral_abscissa(&ac)?;
+    let axis_tol = 1e-10 * fro(a).max(f64::MIN_POSITIVE);
     if abscissa >= 0.0 {
         return Err(LinalgError::NoStabilizingSolution {
-            reason: format!(
-                "the computed closed loop A − GX has an eigenvalue with Re λ = {} ≥ 0 (an unstable mode is not stabilisable)",
-                short(abscissa, 3)
-            ),
+            reason: if abscissa <= axis_tol {
+                format!(
+                    "the computed closed loop A − GX has an eigenvalue on the imaginary axis to the precision of the data (Re λ = {}, within 1e-10·‖A‖_F = {}): a mode on the axis that the inputs cannot move ((A, B) not stabilisable) or the weights do not see, or a problem too ill-conditioned to decide",
+                    short(abscissa, 3),
+                    short(axis_tol, 3)
+                )
+            } else {
+                format!(
+                    "the computed closed loop A − GX has an eigenvalue with Re λ = {} > 0: an unstable mode is not stabilisable",
+                    short(abscissa, 3)
+                )
+            },
         });
     }
     // Condition estimate (∞ when the closed-loop Lyapunov operator is numerically singular).
@@ -416,6 +560,8 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             iterations,
             refinement_steps: steps,
             method: "matrix sign function + Newton–Kleinman",
+            abs_residual: fro(&res),
+            balancing: (1.0, 1.0),
         },
     })
 }
@@ -430,7 +576,7 @@ pub fn care(
     s: Option<&Mat<f64>>,
 ) -> Result<RiccatiSolution, LinalgError> {
     let red = reduce(a, b, q, r, s)?;
-    let mut sol = care_core(&red.a, &red.g, &red.q)?;
+    let mut sol = solve_balanced(&red.a, &red.g, &red.q, true)?;
     sol.gain = &red.rinv * (red.b.transpose() * &sol.x + red.s.transpose());
     Ok(sol)
 }
@@ -460,7 +606,7 @@ pub fn dare_g(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolutio
     }
     check_symmetric("G", g)?;
     check_symmetric("Q", q)?;
-    dare_core(a, &symmetrize(g), &symmetrize(q))
+    solve_balanced(a, &symmetrize(g), &symmetrize(q), false)
 }
 
 /// The structure-preserving doubling iteration alone for $X = A^TXA - A^TXG(I+GX)^{-1}...$,
@@ -514,10 +660,16 @@ fn sda(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<(Mat<f64>, usize, f64
     }
     if !converged {
         return Err(LinalgError::NoStabilizingSolution {
-            reason: format!(
-                "the doubling iteration did not converge ({iterations} iterations, last relative step {}): the symplectic pencil has eigenvalues on or near the unit circle",
-                short(last, 3)
-            ),
+            reason: if last.is_finite() {
+                format!(
+                    "the doubling iteration did not converge ({iterations} iterations, last relative step {}): the symplectic pencil has eigenvalues on or near the unit circle",
+                    short(last, 3)
+                )
+            } else {
+                format!(
+                    "the doubling iteration broke down at step {iterations} (I + G_k H_k singular or overflow): a mode on or outside the unit circle that the inputs cannot move ((A, B) not stabilisable) or the weights do not see"
+                )
+            },
         });
     }
     Ok((hk, iterations, last))
@@ -556,9 +708,17 @@ fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
     let rho = spectral_radius(&ac)?;
     if rho >= 1.0 {
         return Err(LinalgError::NoStabilizingSolution {
-            reason: format!(
-                "the computed closed loop has spectral radius {rho} ≥ 1 (an unstable mode is not stabilisable)"
-            ),
+            reason: if (rho - 1.0).abs() <= 1e-8 {
+                format!(
+                    "the computed closed loop has an eigenvalue on the unit circle (spectral radius {}): a mode on the circle that the inputs cannot move ((A, B) not stabilisable) or the weights do not see",
+                    short(rho, 10)
+                )
+            } else {
+                format!(
+                    "the computed closed loop has spectral radius {} > 1: an unstable mode is not stabilisable",
+                    short(rho, 6)
+                )
+            },
         });
     }
     let inv_norm = (|| {
@@ -580,6 +740,8 @@ fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             iterations,
             refinement_steps: steps,
             method: "structure-preserving doubling + Newton–Hewer",
+            abs_residual: fro(&res),
+            balancing: (1.0, 1.0),
         },
     })
 }
@@ -595,7 +757,7 @@ pub fn dare(
     s: Option<&Mat<f64>>,
 ) -> Result<RiccatiSolution, LinalgError> {
     let red = reduce(a, b, q, r, s)?;
-    let mut sol = dare_core(&red.a, &red.g, &red.q)?;
+    let mut sol = solve_balanced(&red.a, &red.g, &red.q, false)?;
     let m = red.r.nrows();
     let lhs = &red.r + red.b.transpose() * &sol.x * &red.b;
     let rhs = red.b.transpose() * &sol.x * a + red.s.transpose();

@@ -74,9 +74,9 @@ pub fn ident_err(e: IdentError) -> anyhow::Error {
         IdentError::InvalidOption { field, value, reason } => {
             anyhow::Error::new(BadInput(crate::error::option_message(field, &value, &reason)))
         }
-        IdentError::InvalidMode { .. }
-        | IdentError::Mismatch(_)
-        | IdentError::InvalidModel(_) => anyhow::Error::new(BadInput(e.to_string())),
+        IdentError::InvalidMode { .. } | IdentError::Mismatch(_) | IdentError::InvalidModel(_) => {
+            anyhow::Error::new(BadInput(e.to_string()))
+        }
         other => anyhow::anyhow!(other),
     }
 }

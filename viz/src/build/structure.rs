@@ -18,14 +18,8 @@ fn station_color(kind: &str) -> [u8; 4] {
 /// The camera every mode view shares: a diagonal view of the bounding box, z up.
 pub fn eye(sp: &StructurePlot) -> Eye {
     let s = &sp.structure;
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for p in &s.nodes {
-        for d in 0..3 {
-            lo[d] = lo[d].min(p[d]);
-            hi[d] = hi[d].max(p[d]);
-        }
-    }
-    let c: [f32; 3] = std::array::from_fn(|d| (0.5 * (lo[d] + hi[d])) as f32);
+    let (lo, hi) = s.bounds();
+    let c: [f32; 3] = nalgebra::center(&lo, &hi).cast::<f32>().into();
     let r = s.extent().max(1e-9) as f32;
     Eye {
         position: [c[0] + 0.9 * r, c[1] - 0.9 * r, c[2] + 0.25 * r],
