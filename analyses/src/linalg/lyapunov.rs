@@ -386,16 +386,23 @@ impl SylvesterSolver {
             self.b.eigenvalues()
         };
         let tol = 10.0 * (la.len() + lb.len()) as f64 * f64::EPSILON;
+        let tol2 = tol * tol;
         for &(ar, ai) in &la {
+            let a2 = ar * ar + ai * ai;
             for &(br, bi) in &lb {
-                let (sep, scale) = match kind {
-                    Kind::Continuous => ((ar + br).hypot(ai + bi), 1f64.max(ar.hypot(ai)).max(br.hypot(bi))),
+                // Squared magnitudes: no square roots in the O(mn) loop.
+                let (sep2, scale2) = match kind {
+                    Kind::Continuous => (
+                        (ar + br) * (ar + br) + (ai + bi) * (ai + bi),
+                        1f64.max(a2).max(br * br + bi * bi),
+                    ),
                     Kind::Discrete => {
                         let (pr, pi) = (ar * br - ai * bi, ar * bi + ai * br);
-                        ((1.0 - pr).hypot(pi), 1f64.max(pr.hypot(pi)))
+                        ((1.0 - pr) * (1.0 - pr) + pi * pi, 1f64.max(pr * pr + pi * pi))
                     }
                 };
-                if sep <= tol * scale {
+                if sep2 <= tol2 * scale2 {
+                    let sep = sep2.sqrt();
                     let z = |r: f64, i: f64| {
                         if i == 0.0 {
                             crate::fmt::short(r, 6)
