@@ -12,6 +12,7 @@
 //! * [`cases`] — the CASES on-orbit workflow: boom model, simulator, ERA, LQG.
 //! * [`control`] — loop analysis and LQG design of ACOSS-16 Section 6, the certified
 //!   Nyquist test.
+//! * [`formats`] — universal files (UFF), NASTRAN OP4 and MATLAB MAT files in and out.
 //! * [`records`] — measured records (CSV with a time column) for ERA and identification.
 //! * [`random`] — seeded normal deviates for the simulations.
 //! * [`printed`] — printed values of the source documents and comparisons with them.
@@ -22,6 +23,7 @@
 pub mod cases;
 pub mod control;
 pub mod fmt;
+pub mod formats;
 pub mod freq;
 pub mod ident;
 pub mod likelihood;
