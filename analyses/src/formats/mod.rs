@@ -13,6 +13,7 @@
 //! * [`summary`] — the per-item summary `acoss inspect` prints (sizes, sums, first and
 //!   last values, in the form the peer readers' outputs are compared in).
 
+pub mod import;
 pub mod mat;
 pub mod op4;
 pub mod summary;
