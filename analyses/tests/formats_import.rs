@@ -318,3 +318,69 @@ fn mutated_fixtures_never_panic() {
         "{errors} of {total} mutations refused"
     );
 }
+
+/// Writes one file per writer into `$ACOSS_PEER_CHECK_DIR` with the numbers written, for
+/// the peer readers (`python3 tools/peers/read_back.py DIR`: pyuff 2.5.8, pyyeti 1.4.7,
+/// scipy.io). Ignored: it needs the directory and Python; the result of the last run is in
+/// the script's docstring.
+#[test]
+#[ignore]
+fn write_peer_check_files() {
+    let dir = PathBuf::from(std::env::var("ACOSS_PEER_CHECK_DIR").expect("set ACOSS_PEER_CHECK_DIR"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let nodes: Vec<uff::Node> = (1..=4)
+        .map(|i| uff::Node {
+            id: i,
+            def_cs: 0,
+            disp_cs: 0,
+            color: 1,
+            xyz: [0.5 * i as f64, -0.25, 1e-3 * i as f64],
+        })
+        .collect();
+    let shape: Vec<f64> = (0..12).map(|k| ((k as f64) * 0.7).sin()).collect();
+    let record: Vec<f64> = (0..100)
+        .map(|k| (-0.01 * k as f64).exp() * (0.3 * k as f64).cos())
+        .collect();
+    let mut text = uff::write_15(&nodes);
+    text.push_str(&uff::write_82(1, "frame", &[1, 2, 3, 4, 1]));
+    text.push_str(&uff::write_55_normal_mode(
+        ["m", "mode 1", "NONE", "NONE", "NONE"],
+        1,
+        12.5,
+        1.0,
+        0.01,
+        &[1, 2, 3, 4],
+        &shape,
+        3,
+    ));
+    text.push_str(&uff::write_58_real(
+        ["decay", "NONE", "NONE", "NONE", "NONE"],
+        1,
+        (2, 3),
+        (1, 3),
+        0.0,
+        0.01,
+        &record,
+        [("Time", "s"), ("Displacement", "m")],
+    ));
+    std::fs::write(dir.join("acoss.uff"), &text).unwrap();
+    let a: Vec<f64> = (0..6).map(|k| 1.0 / (k as f64 + 1.0) - 0.3).collect();
+    std::fs::write(dir.join("acoss.op4"), op4::write_ascii(&[("a23", 2, 3, &a)])).unwrap();
+    let m = mat::MatArray {
+        name: "A".into(),
+        rows: 2,
+        cols: 3,
+        re: a.clone(),
+        im: None,
+    };
+    std::fs::write(dir.join("acoss.mat"), mat::write(&[m])).unwrap();
+    let expect = serde_json::json!({
+        "nodes_xyz": nodes.iter().map(|n| n.xyz).collect::<Vec<_>>(), "trace": [1, 2, 3, 4, 1],
+        "shape": shape, "freq_hz": 12.5, "record": record, "dt_s": 0.01, "matrix_col_major": a,
+    });
+    std::fs::write(
+        dir.join("expected.json"),
+        serde_json::to_string_pretty(&expect).unwrap(),
+    )
+    .unwrap();
+}

@@ -24,8 +24,13 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Print a table (Markdown or CSV) to standard output.
     Table(TableArgs),
-    /// Inspect model files; write a synthetic model.
+    /// Inspect model files; import a model from UFF or OP4 mode shapes; write a synthetic model.
     Model(ModelArgs),
+    /// What is inside a universal file (UFF/UNV), NASTRAN OUTPUT4 (OP4) or MATLAB (.mat) file.
+    #[command(
+        after_help = "Examples:\n  acoss inspect tests/fixtures/uff/uff55_translation.uff\n  acoss inspect tests/fixtures/nastran/rd.op4 --format json\n  acoss inspect tests/fixtures/nastran/rd.op4 --item 0 --format csv"
+    )]
+    Inspect(InspectArgs),
     /// Singular values σ(G(jω)) of a model (writes <name>.rrd, .png, .csv, .json).
     #[command(after_help = "Example (from a fresh checkout):\n  acoss sigma acoss2-advanced --out sigma-demo")]
     Sigma(SigmaArgs),
@@ -53,11 +58,13 @@ pub enum Command {
     /// Expected-likelihood surface I*(ω, ζ) of one mode.
     #[command(after_help = "Example:\n  acoss likelihood acoss2-advanced --mode 14 --points 41 --out likelihood-demo")]
     Likelihood(LikelihoodArgs),
-    /// ERA on free-decay or impulse-response records (CSV: a time column, one column per channel).
+    /// ERA on free-decay or impulse-response records (CSV: a time column, one column per channel; or UFF 58).
     #[command(after_help = "Example:\n  acoss era examples/era --out era-demo")]
     Era(EraArgs),
-    /// Animated mode shapes of a structure file (schema acoss-structure-modes/1).
-    #[command(after_help = "Example:\n  acoss modes examples/truss.toml --out modes-demo")]
+    /// Animated mode shapes of a structure file (schema acoss-structure-modes/1) or a universal file.
+    #[command(
+        after_help = "Examples:\n  acoss modes examples/truss.toml --out modes-demo\n  acoss modes tests/fixtures/uff/uff55_translation_rotation.uff --out modes-demo"
+    )]
     Modes(ModesArgs),
 }
 
@@ -123,7 +130,7 @@ pub struct BodeArgs {
 pub struct PzmapArgs {
     /// Model file (TOML/JSON) or embedded id.
     pub model: String,
-    /// Controller file (state-space TOML/JSON, u = −Ky).
+    /// Controller file (state-space TOML/JSON, or MATLAB .mat with A, B, C, D; u = −Ky).
     #[arg(long, value_name = "FILE")]
     pub controller: Option<PathBuf>,
     /// Outputs.
@@ -136,7 +143,7 @@ pub struct PzmapArgs {
 pub struct NyquistArgs {
     /// Model file (TOML/JSON) or embedded id.
     pub model: String,
-    /// Controller file (state-space TOML/JSON, u = −Ky).
+    /// Controller file (state-space TOML/JSON, or MATLAB .mat with A, B, C, D; u = −Ky).
     #[arg(long, value_name = "FILE")]
     pub controller: PathBuf,
     /// Multiply the controller by this factor.
@@ -190,7 +197,7 @@ pub struct LqgArgs {
     /// What to plot.
     #[arg(long, value_enum, default_value_t = LqgViewArg::Lqg)]
     pub view: LqgViewArg,
-    /// Write the compensator (state-space TOML, u = −Ky) to this file.
+    /// Write the compensator (state-space TOML, or MATLAB A, B, C, D when FILE ends in .mat; u = −Ky) to this file.
     #[arg(long = "save-controller", value_name = "FILE")]
     pub save_controller: Option<PathBuf>,
     /// Outputs.
@@ -295,7 +302,8 @@ pub struct LikelihoodArgs {
 /// `acoss era`.
 #[derive(Debug, Args)]
 pub struct EraArgs {
-    /// CSV records (one per input or test), or directories of them (every `*.csv`).
+    /// CSV records (one per input or test), directories of them (every `*.csv`), or
+    /// universal files with 58 time responses (one record per reference DOF).
     #[arg(required = true)]
     pub data: Vec<PathBuf>,
     /// Realisation order (even; default: the largest gap of the Hankel singular values).
@@ -315,8 +323,12 @@ pub struct EraArgs {
 /// `acoss modes`.
 #[derive(Debug, Args)]
 pub struct ModesArgs {
-    /// Structure file (schema acoss-structure-modes/1, see the README).
+    /// Structure file (schema acoss-structure-modes/1, see the README), or a universal file
+    /// (.uff/.unv: geometry from 15/2411, 82, 2412; modes from 55/2414).
     pub structure: PathBuf,
+    /// Also write the structure and its modes as a universal file (15, 82, 55).
+    #[arg(long = "save-uff", value_name = "FILE")]
+    pub save_uff: Option<PathBuf>,
     /// Outputs.
     #[command(flatten)]
     pub out: VerbOut,
@@ -402,10 +414,63 @@ pub enum ModelCommand {
         /// Path to a .toml/.json model file, or an embedded id (acoss2-advanced, acoss2-baseline).
         file: String,
     },
+    /// Build a modal model from a file's mode shapes (UFF 55/2414; OP4 lambda + phg, or kxx + mxx).
+    ///
+    /// Example: `acoss model import tests/fixtures/nastran/nas2cam.op4 --inputs 1,2,3 --outputs 1,2,3 --out nas2cam.toml`
+    Import(ImportArgs),
     /// Write a seeded synthetic modal model (log-spaced modes, random b and c) as TOML.
     ///
     /// Example: `acoss model synthetic --modes 40 --inputs 4 --outputs 4 > m4x4.toml`
     Synthetic(SyntheticArgs),
+}
+
+/// `acoss model import`.
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// A universal file with modes (55 or 2414) or an OP4 file (lambda + phg, or kxx + mxx).
+    pub file: PathBuf,
+    /// Modes to keep, 1-based in ascending frequency (`7-20`, or one number); default all.
+    #[arg(long, value_name = "FIRST-LAST")]
+    pub modes: Option<String>,
+    /// Actuator DOFs: NODE:DIR (DIR x y z rx ry rz or 1-6) for UFF, matrix ROW (1-based) for OP4.
+    #[arg(long, required = true, value_delimiter = ',', value_name = "DOF,…")]
+    pub inputs: Vec<String>,
+    /// Sensor DOFs as for --inputs, each optionally `:rate` or `:acceleration` (default displacement).
+    #[arg(long, required = true, value_delimiter = ',', value_name = "DOF[:KIND],…")]
+    pub outputs: Vec<String>,
+    /// Damping ratio given to every mode (the files carry none).
+    #[arg(long, default_value_t = 0.005)]
+    pub damping: f64,
+    /// Model name (default: the file's stem).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// The model file to write (TOML).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// `acoss inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The file (.uff/.unv, .op4, .mat; otherwise told from its first bytes).
+    pub file: PathBuf,
+    /// Output format: a Markdown table, the JSON array of items, or (with --item) CSV.
+    #[arg(long, value_enum, default_value_t = InspectFormat::Md)]
+    pub format: InspectFormat,
+    /// One item only: its 0-based position in the listing.
+    #[arg(long, value_name = "K")]
+    pub item: Option<usize>,
+}
+
+/// Formats of `acoss inspect`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InspectFormat {
+    /// Markdown.
+    Md,
+    /// JSON: one object per dataset or matrix, in file order.
+    Json,
+    /// CSV of one item (needs --item).
+    Csv,
 }
 
 /// `acoss model synthetic`.

@@ -30,13 +30,42 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// Words of a command line, with "double-quoted" words kept whole.
+fn words(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            c if c.is_whitespace() && !quoted => {
+                if !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+            }
+            c => cur.push(c),
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+/// A scratch directory with copies of `examples/` and `tests/fixtures/`.
+fn scratch(root: &Path) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    copy_dir(&root.join("examples"), &dir.path().join("examples"));
+    copy_dir(&root.join("tests/fixtures"), &dir.path().join("tests/fixtures"));
+    dir
+}
+
 #[test]
 fn every_verb_help_example_runs() {
     let bin = env!("CARGO_BIN_EXE_acoss");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    for verb in VERBS {
-        let dir = tempfile::tempdir().unwrap();
-        copy_dir(&root.join("examples"), &dir.path().join("examples"));
+    for verb in VERBS.iter().chain(&["inspect"]) {
+        let dir = scratch(root);
         let help = Command::new(bin).args([verb, "--help"]).output().unwrap();
         assert!(help.status.success(), "{verb} --help");
         let text = String::from_utf8(help.stdout).unwrap();
@@ -54,7 +83,7 @@ fn every_verb_help_example_runs() {
             "{verb}: {lines:?}"
         );
         for line in lines {
-            let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+            let args: Vec<String> = words(line).into_iter().skip(1).collect();
             let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
             assert!(
                 r.status.success(),
@@ -65,26 +94,25 @@ fn every_verb_help_example_runs() {
     }
 }
 
-/// The README's "Your own structure" examples run, in order, in one scratch directory.
-#[test]
-fn readme_own_structure_examples_run() {
+/// Runs the first `sh` block of a README section, in order, in one scratch directory,
+/// and returns the subcommands it used.
+fn run_readme_block(heading: &str) -> std::collections::BTreeSet<String> {
     let bin = env!("CARGO_BIN_EXE_acoss");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
     let section = readme
-        .split("## Your own structure")
+        .split(heading)
         .nth(1)
-        .expect("README has a `Your own structure` section");
+        .unwrap_or_else(|| panic!("README has a `{heading}` section"));
     let block = section.split("```sh").nth(1).unwrap().split("```").next().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    copy_dir(&root.join("examples"), &dir.path().join("examples"));
+    let dir = scratch(root);
     let mut verbs = std::collections::BTreeSet::new();
     for line in block
         .lines()
-        .map(|l| l.split('#').next().unwrap().trim())
+        .map(|l| l.split(" #").next().unwrap().trim())
         .filter(|l| !l.is_empty())
     {
-        let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+        let args: Vec<String> = words(line).into_iter().skip(1).collect();
         verbs.insert(args[0].to_string());
         let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
         assert!(
@@ -93,7 +121,24 @@ fn readme_own_structure_examples_run() {
             String::from_utf8_lossy(&r.stderr)
         );
     }
+    verbs
+}
+
+/// The README's "Your own structure" examples run, in order, in one scratch directory.
+#[test]
+fn readme_own_structure_examples_run() {
+    let verbs = run_readme_block("## Your own structure");
     for v in VERBS {
+        assert!(verbs.contains(v), "the README has no example of `acoss {v}`");
+    }
+}
+
+/// The README's "Files from other tools" examples run (fixtures copied into the scratch
+/// directory), one per format at least.
+#[test]
+fn readme_files_from_other_tools_examples_run() {
+    let verbs = run_readme_block("## Files from other tools");
+    for v in ["inspect", "model", "modes", "era", "lqg"] {
         assert!(verbs.contains(v), "the README has no example of `acoss {v}`");
     }
 }

@@ -379,13 +379,27 @@ fn draw_space(area: &Area, id: &str, s: &Space3D, (w, h): (i32, i32)) -> Result<
         return Ok(());
     }
     let margin = 30.0;
-    let k = ((w as f32 - 2.0 * margin) / (x1 - x0)).min((h as f32 - 2.0 * margin) / (y1 - y0));
+    // Room on the right for the longest label drawn beside a point (≈ 0.6 em per glyph
+    // of the 12-pt label font), so no label runs off the canvas.
+    let label_px = items
+        .iter()
+        .filter_map(|it| match it {
+            Item3D::Points {
+                labels,
+                show_labels: true,
+                ..
+            } => labels.iter().map(|l| l.chars().count()).max(),
+            _ => None,
+        })
+        .max()
+        .map_or(0.0, |n| (n as f32 + 1.0) * 7.5 * SCALE);
+    let k = ((w as f32 - 2.0 * margin - label_px) / (x1 - x0)).min((h as f32 - 2.0 * margin) / (y1 - y0));
     let cx = 0.5 * (x0 + x1);
     let cy = 0.5 * (y0 + y1);
     let to_px = |p: [f32; 3]| -> (i32, i32) {
         let (a, b, _) = proj(p);
         (
-            (w as f32 / 2.0 + (a - cx) * k).round() as i32,
+            ((w as f32 - label_px) / 2.0 + (a - cx) * k).round() as i32,
             (h as f32 / 2.0 - (b - cy) * k).round() as i32,
         )
     };

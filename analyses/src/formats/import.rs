@@ -280,7 +280,12 @@ fn uff_shapes(f: &UffFile, file: &str) -> Result<(Vec<NodeShape>, Vec<String>), 
                 for v in per_node.values_mut() {
                     v.iter_mut().for_each(|x| *x *= g);
                 }
-                let mode_n = m.ints.get(1).copied().unwrap_or(out.len() as i64 + 1);
+                let mode_n = m
+                    .ints
+                    .get(1)
+                    .copied()
+                    .filter(|n| *n > 0)
+                    .unwrap_or(out.len() as i64 + 1);
                 out.push(NodeShape {
                     label: format!(
                         "mode {mode_n}{}",
@@ -800,7 +805,7 @@ pub fn uff_records(f: &UffFile, file: &str) -> Result<Vec<Record>, FormatError> 
                     "a complex time response",
                 ));
             }
-            if r.abscissa_spacing != 1 || !(r.abscissa_inc > 0.0) {
+            if r.abscissa_spacing != 1 || r.abscissa_inc.is_nan() || r.abscissa_inc <= 0.0 {
                 return Err(err(
                     file,
                     format!("dataset {i} (58)"),
@@ -963,6 +968,45 @@ pub fn state_space_to_mat(f: &crate::lti::file::StateSpaceFile) -> Vec<u8> {
             im: None,
         },
     ])
+}
+
+/// A structure with its modes as a universal file: 15 (nodes labelled 1.., coordinates
+/// in the structure's unit), one 82 trace line per polyline, one 55 normal mode per mode
+/// (three translations per node, E13.5 as the format prescribes: 6 significant digits).
+pub fn structure_to_uff(s: &StructureModes) -> String {
+    use super::uff::{Node, write_15, write_55_normal_mode, write_82};
+    let nodes: Vec<Node> = s
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, p)| Node {
+            id: i as i64 + 1,
+            def_cs: 0,
+            disp_cs: 0,
+            color: 1,
+            xyz: *p,
+        })
+        .collect();
+    let mut out = write_15(&nodes);
+    for (k, l) in s.lines.iter().enumerate() {
+        let labels: Vec<i64> = l.iter().map(|i| *i as i64 + 1).collect();
+        out.push_str(&write_82(k as i64 + 1, &format!("{} line {}", s.name, k + 1), &labels));
+    }
+    let labels: Vec<i64> = (1..=s.nodes.len() as i64).collect();
+    for (k, m) in s.modes.iter().enumerate() {
+        let values: Vec<f64> = m.shape.iter().flatten().copied().collect();
+        out.push_str(&write_55_normal_mode(
+            [&s.name, &m.label, "written by acoss", "NONE", "NONE"],
+            k as i64 + 1,
+            m.freq_hz,
+            0.0,
+            0.0,
+            &labels,
+            &values,
+            3,
+        ));
+    }
+    out
 }
 
 #[cfg(test)]

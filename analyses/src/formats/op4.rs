@@ -402,7 +402,6 @@ fn read_ascii(text: &str, source: &str) -> Result<Vec<Op4Matrix>, FormatError> {
                         ));
                     }
                     let count = len as usize / wper;
-                    let count = if complex { count } else { count };
                     let vals = read_numbers(&mut lines, count, &name)?;
                     push(&mut entries, c as usize, row as usize, &vals, &sp)?;
                 }
@@ -418,7 +417,7 @@ fn read_ascii(text: &str, source: &str) -> Result<Vec<Op4Matrix>, FormatError> {
             lines.pos += 1;
         }
         let _ = (r, nw);
-        entries.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        entries.sort_by_key(|e| (e.0, e.1));
         entries.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
         out.push(Op4Matrix {
             name,
@@ -688,7 +687,7 @@ fn read_binary(bytes: &[u8], source: &str) -> Result<Vec<Op4Matrix>, FormatError
         f.take(rest as usize, "the terminating record")?;
         f.i4("the terminating record's closing length")?;
         let _ = r;
-        entries.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        entries.sort_by_key(|e| (e.0, e.1));
         entries.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
         out.push(Op4Matrix {
             name,

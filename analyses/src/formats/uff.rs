@@ -1156,6 +1156,7 @@ pub fn write_82(trace: i64, id: &str, nodes: &[i64]) -> String {
 
 /// Dataset 55: a real normal mode (analysis type 2) with 3 values per node (data
 /// characteristic 2) or 6 (3).
+#[allow(clippy::too_many_arguments)] // one argument per field of records 1-8
 pub fn write_55_normal_mode(
     ids: [&str; 5],
     mode: i64,

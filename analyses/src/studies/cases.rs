@@ -189,14 +189,14 @@ pub fn mode_shapes(
     let mut about = format!(
         "Structure `{}` ({} nodes, {} polylines, {} stations), coordinates in {}. Each mode is animated on the \
          `phase_deg` timeline (degrees of one cycle); displacements are multiplied by the scale in the table so \
-         that the largest is 12 % of the structure's extent ({:.1} {}). The PNG shows every mode at its largest \
+         that the largest is 12 % of the structure's extent ({} {}). The PNG shows every mode at its largest \
          deflection, seen from the same camera.\n\n",
         structure.name,
         structure.nodes.len(),
         structure.lines.len(),
         structure.points.len(),
         structure.length_unit,
-        structure.extent(),
+        crate::fmt::short(structure.extent(), 3),
         structure.length_unit
     );
     about.push_str(&mode_table_md(&structure, &scales, paper.as_deref()));

@@ -1,5 +1,6 @@
 //! One file per subcommand.
 
+pub mod files;
 pub mod list;
 pub mod model;
 pub mod reproduce;

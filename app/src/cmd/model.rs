@@ -12,6 +12,7 @@ pub fn run(args: ModelArgs, out: &mut dyn std::io::Write) -> anyhow::Result<()> 
     match args.command {
         ModelCommand::Show { file } => show(&file, out),
         ModelCommand::Synthetic(a) => synthetic(&a, out),
+        ModelCommand::Import(a) => super::files::import(&a, out),
     }
 }
 

@@ -158,10 +158,16 @@ pub fn bode(a: BodeArgs, out: &mut dyn Write) -> anyhow::Result<()> {
 /// Reads a controller file (continuous time, negative-feedback form).
 fn controller(path: &Path) -> anyhow::Result<StateSpaceFile> {
     let shown = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| BadInput(format!("{shown}: cannot read controller file: {e}")))?;
-    let json = shown.to_ascii_lowercase().ends_with(".json");
-    let f = StateSpaceFile::parse(&text, json).map_err(|e| BadInput(format!("{shown}: {e}")))?;
+    let bytes = super::files::read_bytes(path, "controller file")?;
+    let f = if super::files::kind_of(path, &bytes) == Some(super::files::FileKind::Mat) {
+        let arrays = acoss_analyses::formats::mat::read(&bytes, &shown).map_err(|e| BadInput(e.to_string()))?;
+        acoss_analyses::formats::import::state_space_from_mat(&arrays, &shown).map_err(|e| BadInput(e.to_string()))?
+    } else {
+        let text = String::from_utf8(bytes)
+            .map_err(|_| BadInput(format!("{shown}: not a text (TOML/JSON) or MAT controller file")))?;
+        let json = shown.to_ascii_lowercase().ends_with(".json");
+        StateSpaceFile::parse(&text, json).map_err(|e| BadInput(format!("{shown}: {e}")))?
+    };
     if let TimeDomain::Discrete { dt_s } = f.time {
         return bad_input(format!(
             "{shown}: field `time` = \"discrete\" (dt = {} s): the plant is continuous; give a continuous-time controller",
@@ -279,10 +285,8 @@ pub fn lqg(a: LqgArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let design = advanced_design(&sm, &s).map_err(|e| ctrl(Some(&sm), e))?;
     let st = cst::lqg_sigma("", &design, lqg_view(a.view)).map_err(|e| ctrl(Some(&sm), e))?;
     let product = figure_product(&d.name, "", st)?;
-    // The controller file is written after the figure's files are prepared, so a failing
-    // analysis leaves neither.
-    let files = outputs(&d.dir, &product)?;
-    let mut written = files.commit()?;
+    // The controller file is committed with the figure's files: all of them or none.
+    let mut files = outputs(&d.dir, &product)?;
     if let Some(path) = &a.save_controller {
         let k = design.d.compensator().map_err(|e| ctrl(Some(&sm), e))?;
         let mut f = StateSpaceFile::continuous(
@@ -305,13 +309,14 @@ pub fn lqg(a: LqgArgs, out: &mut dyn Write) -> anyhow::Result<()> {
             ch.name = i.name.clone();
             ch.unit = i.unit.clone();
         }
-        let mut o = acoss_viz::Outputs::new();
-        o.add(path.clone(), f.to_toml_string().into_bytes());
-        written.extend(
-            o.commit()
-                .map_err(|e| BadInput(format!("{}: cannot write the controller: {e}", path.display())))?,
-        );
+        let bytes = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mat")) {
+            acoss_analyses::formats::import::state_space_to_mat(&f)
+        } else {
+            f.to_toml_string().into_bytes()
+        };
+        files.add(path.clone(), bytes);
     }
+    let written = files.commit()?;
     for p in written {
         writeln!(out, "{}", p.display())?;
     }
@@ -418,7 +423,14 @@ pub fn era(a: EraArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let mut records: Vec<Record> = Vec::new();
     for f in record_files(&a.data)? {
         let shown = f.display().to_string();
-        let text = std::fs::read_to_string(&f).map_err(|e| BadInput(format!("{shown}: cannot read record: {e}")))?;
+        let bytes = super::files::read_bytes(&f, "record")?;
+        if super::files::kind_of(&f, &bytes) == Some(super::files::FileKind::Uff) {
+            let u = acoss_analyses::formats::uff::read(&bytes, &shown).map_err(|e| BadInput(e.to_string()))?;
+            records
+                .extend(acoss_analyses::formats::import::uff_records(&u, &shown).map_err(|e| BadInput(e.to_string()))?);
+            continue;
+        }
+        let text = String::from_utf8(bytes).map_err(|_| BadInput(format!("{shown}: not a text (CSV) record")))?;
         records.push(parse_csv(&text, &shown, a.dt).map_err(|e| BadInput(e.to_string()))?);
     }
     let s = EraSettings {
@@ -436,10 +448,52 @@ pub fn era(a: EraArgs, out: &mut dyn Write) -> anyhow::Result<()> {
 pub fn modes(a: ModesArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let d = dest(&a.out, "modes")?;
     let shown = a.structure.display().to_string();
-    let text = std::fs::read_to_string(&a.structure)
-        .map_err(|e| BadInput(format!("{shown}: cannot read structure file: {e}")))?;
-    let s = StructureModes::from_toml(&text).map_err(|e| BadInput(format!("{shown}: {e}")))?;
-    let st =
+    let bytes = super::files::read_bytes(&a.structure, "structure file")?;
+    let (s, notes) = match super::files::kind_of(&a.structure, &bytes) {
+        Some(super::files::FileKind::Uff) => {
+            let f = acoss_analyses::formats::uff::read(&bytes, &shown).map_err(|e| BadInput(e.to_string()))?;
+            let name = a
+                .structure
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
+            acoss_analyses::formats::import::uff_structure(&f, &shown, &name).map_err(|e| BadInput(e.to_string()))?
+        }
+        Some(super::files::FileKind::Op4) => {
+            return bad_input(format!(
+                "{shown}: an OP4 file holds matrices without grid coordinates or the DOF of each row: animate it from a UFF \
+                 file (15/2411 + 55/2414) or an acoss-structure-modes/1 file; `acoss model import` uses its modes"
+            ));
+        }
+        Some(super::files::FileKind::Mat) => {
+            return bad_input(format!("{shown}: a MAT file has no geometry or mode shapes to animate"));
+        }
+        None => {
+            let text = String::from_utf8(bytes)
+                .map_err(|_| BadInput(format!("{shown}: not a text (TOML) structure file or a universal file")))?;
+            (
+                StructureModes::from_toml(&text).map_err(|e| BadInput(format!("{shown}: {e}")))?,
+                Vec::new(),
+            )
+        }
+    };
+    let uff_text = a
+        .save_uff
+        .as_ref()
+        .map(|_| acoss_analyses::formats::import::structure_to_uff(&s));
+    let mut st =
         acoss_analyses::studies::cases::mode_shapes(s, &shown, None).map_err(|e| BadInput(format!("{shown}: {e}")))?;
-    write_product(&d, figure_product(&d.name, "", st)?, out)
+    if !notes.is_empty() {
+        let list: String = notes.iter().map(|n| format!("- {n}\n")).collect();
+        st.about_md = format!("From `{shown}`:\n\n{list}\n{}", st.about_md);
+        st.record["inputs"]["notes"] = json!(notes);
+    }
+    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?)?;
+    if let (Some(p), Some(text)) = (&a.save_uff, uff_text) {
+        files.add(p.clone(), text.into_bytes());
+    }
+    for p in files.commit()? {
+        writeln!(out, "{}", p.display())?;
+    }
+    Ok(())
 }

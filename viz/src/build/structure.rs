@@ -47,6 +47,18 @@ pub fn views(sp: &StructurePlot, prefix: &str) -> Vec<Space3D> {
                 color: [170, 170, 170, 255],
                 width: 1.0,
             }];
+            // A structure without lines (modal data with no geometry) is drawn as its nodes.
+            let points_only = s.lines.is_empty();
+            if points_only {
+                statics.push(Item3D::Points {
+                    leaf: "undeformed_nodes".into(),
+                    points: (0..s.nodes.len()).map(node).collect(),
+                    colors: vec![[170, 170, 170, 255]],
+                    radius: 2.0,
+                    labels: Vec::new(),
+                    show_labels: false,
+                });
+            }
             if !s.boxes.is_empty() {
                 statics.push(Item3D::Boxes {
                     leaf: "base".into(),
@@ -69,6 +81,16 @@ pub fn views(sp: &StructurePlot, prefix: &str) -> Vec<Space3D> {
                         color: [31, 119, 180, 255],
                         width: 2.5,
                     }];
+                    if points_only {
+                        items.push(Item3D::Points {
+                            leaf: "nodes".into(),
+                            points: (0..s.nodes.len()).map(pos).collect(),
+                            colors: vec![[31, 119, 180, 255]],
+                            radius: 4.0,
+                            labels: Vec::new(),
+                            show_labels: false,
+                        });
+                    }
                     for (sub, is_target) in [("targets", true), ("stations", false)] {
                         let pts: Vec<_> = s.points.iter().filter(|p| (p.kind == "target") == is_target).collect();
                         if pts.is_empty() {
