@@ -219,6 +219,63 @@ impl ModelError {
     }
 }
 
+/// Largest natural frequency a model may have (rad/s): ω⁴ (in the Gramians and the
+/// Fisher information) and the frequency grids stay within f64.
+pub const OMEGA_MAX_RAD_PER_S: f64 = 1e9;
+/// Smallest non-zero natural frequency (rad/s); ω = 0 is a rigid-body mode.
+pub const OMEGA_MIN_RAD_PER_S: f64 = 1e-9;
+/// Smallest non-zero damping ratio (the peak gain 1/(2ζω²) and the Gramians ∝ 1/ζ stay
+/// finite); ζ = 0 is an undamped mode, which the analyses that need damping refuse.
+pub const ZETA_MIN: f64 = 1e-12;
+/// Largest magnitude of an influence coefficient: (b·c)² and the Gramians stay finite.
+pub const COEF_MAX: f64 = 1e20;
+/// Smallest non-zero magnitude of an influence coefficient (no subnormals; 0 is allowed).
+pub const COEF_MIN: f64 = 1e-100;
+
+fn num(v: f64) -> String {
+    crate::fmt::short(v, 6)
+}
+
+/// The ranges every analysis can work in (see the constants): a modal model is a lightly
+/// damped structure, so 0 ≤ ζ < 1; ω, ζ and the coefficients are 0 or within the ranges
+/// where no intermediate quantity overflows or underflows.
+fn check_domain(at: &dyn Fn(&str) -> String, omega: f64, zeta: f64, b: &[f64], c: &[f64]) -> Result<(), ModelError> {
+    if omega != 0.0 && !(OMEGA_MIN_RAD_PER_S..=OMEGA_MAX_RAD_PER_S).contains(&omega) {
+        return Err(ModelError::invalid(
+            at("omega_rad_per_s"),
+            num(omega),
+            "must be 0 (a rigid-body mode) or between 1e-9 and 1e9 rad/s (beyond, ω⁴ and the frequency grids leave the range of f64)",
+        ));
+    }
+    if zeta >= 1.0 {
+        return Err(ModelError::invalid(
+            at("zeta"),
+            num(zeta),
+            "must be < 1: the modes of a modal model are underdamped (ζ ≥ 1 is two real poles, not a vibration mode)",
+        ));
+    }
+    if zeta != 0.0 && zeta < ZETA_MIN {
+        return Err(ModelError::invalid(
+            at("zeta"),
+            num(zeta),
+            "must be 0 or at least 1e-12 (the peak gain 1/(2ζω²) and the Gramians overflow below)",
+        ));
+    }
+    for (name, v) in [("b", b), ("c", c)] {
+        if let Some(j) = v
+            .iter()
+            .position(|x| *x != 0.0 && !(COEF_MIN..=COEF_MAX).contains(&x.abs()))
+        {
+            return Err(ModelError::invalid(
+                format!("{}[{j}]", at(name)),
+                num(v[j]),
+                "must be 0 or of magnitude 1e-100 .. 1e20 (beyond, b·c and the Gramians overflow or underflow f64)",
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// File formats a model can be read from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelFormat {
@@ -491,7 +548,7 @@ impl ModalModel {
             if m.omega_rad_per_s < 0.0 {
                 return Err(ModelError::invalid(
                     at("omega_rad_per_s"),
-                    m.omega_rad_per_s,
+                    num(m.omega_rad_per_s),
                     "natural frequency must be >= 0 rad/s",
                 ));
             }
@@ -499,7 +556,11 @@ impl ModalModel {
                 return Err(ModelError::invalid(at("zeta"), m.zeta, "not a finite number"));
             }
             if m.zeta < 0.0 {
-                return Err(ModelError::invalid(at("zeta"), m.zeta, "damping ratio must be >= 0"));
+                return Err(ModelError::invalid(
+                    at("zeta"),
+                    num(m.zeta),
+                    "damping ratio must be >= 0",
+                ));
             }
             if m.b.len() != n_in {
                 return Err(ModelError::invalid(
@@ -562,12 +623,15 @@ impl ModalModel {
                     ));
                 }
             }
+            check_domain(&at, m.omega_rad_per_s, m.zeta, &m.b, &c)?;
+            // −0.0 is 0: store +0.0 so no later sign test or log sees a negative zero.
+            let plus = |v: Vec<f64>| -> Vec<f64> { v.into_iter().map(|x| x + 0.0).collect() };
             modes.push(Mode {
                 id: m.id,
-                omega_rad_per_s: m.omega_rad_per_s,
-                zeta: m.zeta,
-                b: m.b,
-                c,
+                omega_rad_per_s: m.omega_rad_per_s + 0.0,
+                zeta: m.zeta + 0.0,
+                b: plus(m.b),
+                c: plus(c),
                 label: m.label,
                 isolator: m.isolator,
                 source: m.source,

@@ -31,6 +31,10 @@ pub enum Command {
         after_help = "Examples:\n  acoss inspect tests/fixtures/uff/uff55_translation.uff\n  acoss inspect tests/fixtures/nastran/rd.op4 --format json\n  acoss inspect tests/fixtures/nastran/rd.op4 --item 0 --format csv"
     )]
     Inspect(InspectArgs),
+    /// Check the output sets in a directory against their manifests (completing a commit a
+    /// killed run left half done); exit 2 if a set is torn.
+    #[command(after_help = "Example:\n  acoss run fig-3-9 --out verify-demo\n  acoss verify verify-demo")]
+    Verify(VerifyArgs),
     /// Singular values σ(G(jω)) of a model (writes <name>.rrd, .png, .csv, .json).
     #[command(after_help = "Example (from a fresh checkout):\n  acoss sigma acoss2-advanced --out sigma-demo")]
     Sigma(SigmaArgs),
@@ -82,11 +86,11 @@ pub struct VerbOut {
 /// A frequency grid.
 #[derive(Debug, Clone, Args)]
 pub struct GridArgs {
-    /// Lowest frequency in rad/s (default: a decade below the lowest mode).
-    #[arg(long = "omega-min", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    /// Lowest frequency in rad/s (default: a decade below the lowest mode). Range: 1e-9 .. 1e9 rad/s.
+    #[arg(value_parser = crate::ranges::omega, long = "omega-min", value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub omega_min: Option<f64>,
-    /// Highest frequency in rad/s (default: a decade above the highest mode).
-    #[arg(long = "omega-max", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    /// Highest frequency in rad/s (default: a decade above the highest mode). Range: 1e-9 .. 1e9 rad/s.
+    #[arg(value_parser = crate::ranges::omega, long = "omega-max", value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub omega_max: Option<f64>,
     /// Number of log-spaced frequencies (the mode frequencies are added exactly).
     #[arg(long, default_value_t = 2401, value_parser = clap::value_parser!(u32).range(16..=1_000_000))]
@@ -146,8 +150,8 @@ pub struct NyquistArgs {
     /// Controller file (state-space TOML/JSON, or MATLAB .mat with A, B, C, D; u = −Ky).
     #[arg(long, value_name = "FILE")]
     pub controller: PathBuf,
-    /// Multiply the controller by this factor.
-    #[arg(long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
+    /// Multiply the controller by this factor. Range: magnitude 1e-6 .. 1e6.
+    #[arg(value_parser = crate::ranges::gain_scale, long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
     pub gain_scale: Option<f64>,
     /// Outputs.
     #[command(flatten)]
@@ -182,17 +186,17 @@ pub enum LqgViewArg {
 pub struct LqgArgs {
     /// Model file (TOML/JSON) or embedded id: the truth (square, position outputs).
     pub model: String,
-    /// Desired loop bandwidth in rad/s (Section 6 Step 1; default 30).
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    /// Desired loop bandwidth in rad/s (Section 6 Step 1; default 30). Range: 1e-4 .. 1e4 rad/s.
+    #[arg(value_parser = crate::ranges::bandwidth, long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub bandwidth: Option<f64>,
-    /// Recovery parameter q of the final design (default 1e9).
-    #[arg(long = "q", value_name = "Q", allow_negative_numbers = true)]
+    /// Recovery parameter q of the final design (default 1e9). Range: 1 .. 1e14.
+    #[arg(value_parser = crate::ranges::q, long = "q", value_name = "Q", allow_negative_numbers = true)]
     pub q: Option<f64>,
-    /// ROM frequency cutoff in rad/s (default 100).
-    #[arg(long = "rom-cutoff", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    /// ROM frequency cutoff in rad/s (default 100). Range: 1e-9 .. 1e9 rad/s.
+    #[arg(value_parser = crate::ranges::omega, long = "rom-cutoff", value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub rom_cutoff: Option<f64>,
-    /// Drop modes whose peak gain is below this fraction of the largest (default 2e-4).
-    #[arg(long = "rom-tol", value_name = "FRACTION", allow_negative_numbers = true)]
+    /// Drop modes whose peak gain is below this fraction of the largest (default 2e-4). Range: 0 .. 0.5.
+    #[arg(value_parser = crate::ranges::fraction, long = "rom-tol", value_name = "FRACTION", allow_negative_numbers = true)]
     pub rom_tol: Option<f64>,
     /// What to plot.
     #[arg(long, value_enum, default_value_t = LqgViewArg::Lqg)]
@@ -233,8 +237,8 @@ pub struct IdentifiabilityArgs {
 /// The identification experiment's options.
 #[derive(Debug, Clone, Args)]
 pub struct NoiseArgs {
-    /// Identification time T_ID in seconds (default 300).
-    #[arg(long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
+    /// Identification time T_ID in seconds (default 300). Range: 1e-3 .. 1e7 s.
+    #[arg(value_parser = crate::ranges::t_id, long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
     pub t_id: Option<f64>,
     /// Test signal (default ts1).
     #[arg(long = "test-signal", value_enum)]
@@ -242,14 +246,14 @@ pub struct NoiseArgs {
     /// Measurement type (default position).
     #[arg(long, value_enum)]
     pub output: Option<OutputArg>,
-    /// Test-signal intensity U0 (default: Table 3-2's U1 or U2).
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Test-signal intensity U0 (default: Table 3-2's U1 or U2). Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub u0: Option<f64>,
-    /// Measurement-noise intensity R0 (default: Table 3-2's R1, R2, R3).
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Measurement-noise intensity R0 (default: Table 3-2's R1, R2, R3). Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub r0: Option<f64>,
-    /// Process-noise intensity W0 (default 0.01 U0).
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Process-noise intensity W0 (default 0.01 U0). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub w0: Option<f64>,
 }
 
@@ -261,38 +265,38 @@ pub struct LikelihoodArgs {
     /// The mode swept (default 9 if the model has it, else its first mode).
     #[arg(long, value_name = "ID")]
     pub mode: Option<u32>,
-    /// Half-width of the ω sweep relative to the truth (default 0.015: ±1.5 %).
-    #[arg(long = "omega-span", value_name = "FRACTION", default_value_t = 0.015)]
+    /// Half-width of the ω sweep relative to the truth (default 0.015: ±1.5 %). Range: 1e-6 .. 0.5.
+    #[arg(value_parser = crate::ranges::span, long = "omega-span", value_name = "FRACTION", default_value_t = 0.015)]
     pub omega_span: f64,
-    /// ζ sweep from this factor of the truth's ζ.
-    #[arg(long = "zeta-min", value_name = "FACTOR", default_value_t = 0.6)]
+    /// ζ sweep from this factor of the truth's ζ. Range: 1e-3 .. 1e3.
+    #[arg(value_parser = crate::ranges::factor, long = "zeta-min", value_name = "FACTOR", default_value_t = 0.6)]
     pub zeta_min: f64,
-    /// … to this factor.
-    #[arg(long = "zeta-max", value_name = "FACTOR", default_value_t = 1.5)]
+    /// … to this factor. Range: 1e-3 .. 1e3.
+    #[arg(value_parser = crate::ranges::factor, long = "zeta-max", value_name = "FACTOR", default_value_t = 1.5)]
     pub zeta_max: f64,
     /// Grid points per axis.
     #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u32).range(3..=1001))]
     pub points: u32,
-    /// Sample rate in Hz (default 200).
-    #[arg(long = "sample-rate", value_name = "HZ", allow_negative_numbers = true)]
+    /// Sample rate in Hz (default 200). Range: 1e-2 .. 1e6 Hz.
+    #[arg(value_parser = crate::ranges::sample_rate, long = "sample-rate", value_name = "HZ", allow_negative_numbers = true)]
     pub sample_rate_hz: Option<f64>,
-    /// Process-noise intensity assumed by the Kalman filter (0 = no filter; default W0).
-    #[arg(long = "w0-filter", value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Process-noise intensity assumed by the Kalman filter (0 = no filter; default W0). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long = "w0-filter", value_name = "INTENSITY", allow_negative_numbers = true)]
     pub w0_filter: Option<f64>,
     /// Exact zero-order hold or the small-T forms (4-5a,b).
     #[arg(long, value_enum)]
     pub discretization: Option<DiscretizationArg>,
-    /// Identification time T_ID in seconds.
-    #[arg(long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
+    /// Identification time T_ID in seconds. Range: 1e-3 .. 1e7 s.
+    #[arg(value_parser = crate::ranges::t_id, long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
     pub t_id: Option<f64>,
-    /// Test-signal intensity U0.
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Test-signal intensity U0. Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub u0: Option<f64>,
-    /// Measurement-noise intensity R0.
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Measurement-noise intensity R0. Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub r0: Option<f64>,
-    /// Truth process-noise intensity W0.
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Truth process-noise intensity W0. Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub w0: Option<f64>,
     /// Outputs.
     #[command(flatten)]
@@ -312,8 +316,8 @@ pub struct EraArgs {
     /// Largest order tried (stabilisation diagram, automatic order).
     #[arg(long = "max-order", default_value_t = 40, value_parser = clap::value_parser!(u32).range(2..=400))]
     pub max_order: u32,
-    /// Sample time in seconds, for records without a time column.
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    /// Sample time in seconds, for records without a time column. Range: 1e-9 .. 1e6 s.
+    #[arg(value_parser = crate::ranges::dt, long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Outputs.
     #[command(flatten)]
@@ -438,8 +442,8 @@ pub struct ImportArgs {
     /// Sensor DOFs as for --inputs, each optionally `:rate` or `:acceleration` (default displacement).
     #[arg(long, required = true, value_delimiter = ',', value_name = "DOF[:KIND],…")]
     pub outputs: Vec<String>,
-    /// Damping ratio given to every mode (the files carry none).
-    #[arg(long, default_value_t = 0.005)]
+    /// Damping ratio given to every mode (the files carry none). Range: 1e-12 .. 0.99.
+    #[arg(value_parser = crate::ranges::zeta, long, default_value_t = 0.005)]
     pub damping: f64,
     /// Model name (default: the file's stem).
     #[arg(long)]
@@ -447,6 +451,14 @@ pub struct ImportArgs {
     /// The model file to write (TOML).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+}
+
+/// `acoss verify`.
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// Output directory (default `recordings`).
+    #[arg(default_value = "recordings")]
+    pub dir: PathBuf,
 }
 
 /// `acoss inspect`.
@@ -485,14 +497,14 @@ pub struct SyntheticArgs {
     /// Number of outputs (sensors).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub outputs: u32,
-    /// Lowest modal frequency in rad/s.
-    #[arg(long = "omega-min", default_value_t = 1.0, value_name = "RAD_PER_S")]
+    /// Lowest modal frequency in rad/s. Range: 1e-9 .. 1e9 rad/s.
+    #[arg(value_parser = crate::ranges::omega, long = "omega-min", default_value_t = 1.0, value_name = "RAD_PER_S")]
     pub omega_min: f64,
-    /// Highest modal frequency in rad/s.
-    #[arg(long = "omega-max", default_value_t = 100.0, value_name = "RAD_PER_S")]
+    /// Highest modal frequency in rad/s. Range: 1e-9 .. 1e9 rad/s.
+    #[arg(value_parser = crate::ranges::omega, long = "omega-max", default_value_t = 100.0, value_name = "RAD_PER_S")]
     pub omega_max: f64,
-    /// Damping ratio of every mode.
-    #[arg(long, default_value_t = 0.005)]
+    /// Damping ratio of every mode. Range: 1e-12 .. 0.99.
+    #[arg(value_parser = crate::ranges::zeta, long, default_value_t = 0.005)]
     pub zeta: f64,
     /// Seed of the random influence coefficients.
     #[arg(long, default_value_t = 1)]

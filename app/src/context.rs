@@ -37,17 +37,17 @@ pub struct AnalysisOptions {
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// Identification time T_ID in seconds (identifiability analyses; default: the item's,
-    /// 1 s for Tables 6-1..6-4, 300 s for Tables 6-5, 6-6 and Figs 5-8..5-13).
-    #[arg(long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
+    /// 1 s for Tables 6-1..6-4, 300 s for Tables 6-5, 6-6 and Figs 5-8..5-13). Range: 1e-3 .. 1e7 s.
+    #[arg(value_parser = crate::ranges::t_id, long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
     pub t_id: Option<f64>,
-    /// Test-signal intensity U0 at the test signal's own level (default: Table 3-2's U1 or U2).
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Test-signal intensity U0 at the test signal's own level (default: Table 3-2's U1 or U2). Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub u0: Option<f64>,
-    /// Measurement-noise intensity R0 at the sensor's own level (default: Table 3-2's R1, R2, R3).
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Measurement-noise intensity R0 at the sensor's own level (default: Table 3-2's R1, R2, R3). Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub r0: Option<f64>,
-    /// Process-noise intensity W0 at the test-signal level (default: 0.01 U0).
-    #[arg(long, value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// Process-noise intensity W0 at the test-signal level (default: 0.01 U0). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub w0: Option<f64>,
     /// Test signal of the identification experiment (default: the item's).
     #[arg(long = "test-signal", value_enum)]
@@ -59,41 +59,41 @@ pub struct AnalysisOptions {
     /// the report's roll mode, or the model's first mode if it has no mode 9).
     #[arg(long = "mode", value_name = "ID")]
     pub sweep_mode: Option<u32>,
-    /// Likelihood sweeps: sample rate in Hz (default 200, Table 3-2).
-    #[arg(long = "sample-rate", value_name = "HZ", allow_negative_numbers = true)]
+    /// Likelihood sweeps: sample rate in Hz (default 200, Table 3-2). Range: 1e-2 .. 1e6 Hz.
+    #[arg(value_parser = crate::ranges::sample_rate, long = "sample-rate", value_name = "HZ", allow_negative_numbers = true)]
     pub sample_rate_hz: Option<f64>,
     /// Likelihood sweeps: process-noise intensity assumed by the Kalman filter (default: the
-    /// truth's W0; 0 = no filter).
-    #[arg(long = "w0-filter", value_name = "INTENSITY", allow_negative_numbers = true)]
+    /// truth's W0; 0 = no filter). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long = "w0-filter", value_name = "INTENSITY", allow_negative_numbers = true)]
     pub w0_filter: Option<f64>,
     /// Likelihood sweeps: exact zero-order hold or the report's small-T forms (4-5a,b).
     #[arg(long, value_enum)]
     pub discretization: Option<DiscretizationArg>,
     /// Loop analysis (Figs 6-6..6-19, nyquist-*): desired LQG loop bandwidth in rad/s
-    /// (default 30, Section 6 Step 1).
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    /// (default 30, Section 6 Step 1). Range: 1e-4 .. 1e4 rad/s.
+    #[arg(value_parser = crate::ranges::bandwidth, long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub bandwidth: Option<f64>,
     /// Loop analysis: the recovery parameter q of the final LQG design (default 1e9, the
-    /// report's last value).
-    #[arg(long = "q", value_name = "Q", allow_negative_numbers = true)]
+    /// report's last value). Range: 1 .. 1e14.
+    #[arg(value_parser = crate::ranges::q, long = "q", value_name = "Q", allow_negative_numbers = true)]
     pub q: Option<f64>,
-    /// Loop analysis: ROM frequency cutoff in rad/s (default 100, Section 6 "Reduced-Order Model").
-    #[arg(long = "rom-cutoff", value_name = "RAD_PER_S", allow_negative_numbers = true)]
+    /// Loop analysis: ROM frequency cutoff in rad/s (default 100, Section 6 "Reduced-Order Model"). Range: 1e-9 .. 1e9 rad/s.
+    #[arg(value_parser = crate::ranges::omega, long = "rom-cutoff", value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub rom_cutoff: Option<f64>,
     /// Loop analysis: drop modes whose peak gain is below this fraction of the largest
-    /// (default 2e-4).
-    #[arg(long = "rom-tol", value_name = "FRACTION", allow_negative_numbers = true)]
+    /// (default 2e-4). Range: 0 .. 0.5.
+    #[arg(value_parser = crate::ranges::fraction, long = "rom-tol", value_name = "FRACTION", allow_negative_numbers = true)]
     pub rom_tol: Option<f64>,
-    /// Baseline loops (Fig. 6-1, nyquist-baseline): rate-feedback gain per axis (default 1e5).
-    #[arg(long = "rate-gain", value_name = "GAIN", allow_negative_numbers = true)]
+    /// Baseline loops (Fig. 6-1, nyquist-baseline): rate-feedback gain per axis (default 1e5). Range: 1e-6 .. 1e12.
+    #[arg(value_parser = crate::ranges::gain, long = "rate-gain", value_name = "GAIN", allow_negative_numbers = true)]
     pub rate_gain: Option<f64>,
     /// nyquist-baseline: rate feedback k·I on rate sensors (the report's design) or the
     /// lead-lag 1e7(s+1)/(s+100)·I on attitude.
     #[arg(long = "baseline-loop", value_enum)]
     pub baseline_loop: Option<BaselineLoopArg>,
     /// Nyquist items: multiply the compensator by this factor (e.g. to make the loop
-    /// unstable on purpose; default 1).
-    #[arg(long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
+    /// unstable on purpose; default 1). Range: magnitude 1e-6 .. 1e6.
+    #[arg(value_parser = crate::ranges::gain_scale, long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
     pub gain_scale: Option<f64>,
     /// CASES items: seed of the simulated sensor noise (default 1).
     #[arg(long, value_name = "N")]
@@ -102,8 +102,8 @@ pub struct AnalysisOptions {
     #[arg(long = "era-order", value_name = "N")]
     pub era_order: Option<usize>,
     /// cases-closed-loop: regulator weight scale ρ in Q = ρ·diag(1/ω², 0) on the mass-normalised
-    /// identified modes (default 2e-4, about the paper's 5 % closed-loop damping).
-    #[arg(long = "lqr-weight", value_name = "RHO", allow_negative_numbers = true)]
+    /// identified modes (default 2e-4, about the paper's 5 % closed-loop damping). Range: 1e-12 .. 1e6.
+    #[arg(value_parser = crate::ranges::lqr_weight, long = "lqr-weight", value_name = "RHO", allow_negative_numbers = true)]
     pub lqr_weight: Option<f64>,
 }
 
@@ -289,13 +289,41 @@ pub fn embedded(id: &str) -> anyhow::Result<LoadedModel> {
     })
 }
 
+/// Largest model, structure or controller text file read (bytes): a 50 000-mode 6 × 6
+/// model is about 10 MB, and parsing costs about 40 bytes of memory per byte of TOML (a
+/// 16 MiB file: under 700 MB); beyond, the file is refused before it is parsed.
+pub const MAX_TEXT_FILE_BYTES: u64 = 16 << 20;
+
+/// Reads a text input file, refusing directories, files over [`MAX_TEXT_FILE_BYTES`]
+/// and non-UTF-8 contents, each with a message naming the file.
+pub fn read_text(path: &std::path::Path, what: &str) -> anyhow::Result<String> {
+    let shown = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| BadInput(format!("{shown}: cannot read {what}: {e}")))?;
+    if meta.is_dir() {
+        return Err(BadInput(format!("{shown}: is a directory, expected a {what}")).into());
+    }
+    if meta.len() > MAX_TEXT_FILE_BYTES {
+        return Err(BadInput(format!(
+            "{shown}: {} bytes: a {what} is at most {} MiB",
+            meta.len(),
+            MAX_TEXT_FILE_BYTES >> 20
+        ))
+        .into());
+    }
+    let bytes = std::fs::read(path).map_err(|e| BadInput(format!("{shown}: cannot read {what}: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| {
+        BadInput(format!(
+            "{shown}: not UTF-8 text (byte {}): a {what} is TOML or JSON",
+            e.utf8_error().valid_up_to()
+        ))
+        .into()
+    })
+}
+
 /// Loads a model file; every problem is a [`BadInput`] naming the file.
 pub fn load_file(path: &std::path::Path) -> anyhow::Result<LoadedModel> {
     let shown = path.display().to_string();
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) => return Err(BadInput(format!("{shown}: cannot read model file: {e}")).into()),
-    };
+    let text = read_text(path, "model file")?;
     let format = ModelFormat::from_file_name(&shown);
     let model = ModalModel::parse(&text, format).map_err(|e| BadInput(format!("{shown}: {e}")))?;
     Ok(LoadedModel { model, source: shown })
@@ -304,9 +332,10 @@ pub fn load_file(path: &std::path::Path) -> anyhow::Result<LoadedModel> {
 /// Loads a `--model` file as a structure with mode shapes if its schema says so.
 pub fn load_structure(path: &std::path::Path) -> anyhow::Result<Option<(StructureModes, String)>> {
     let shown = path.display().to_string();
-    let Ok(text) = std::fs::read_to_string(path) else {
+    if !path.is_file() {
         return Ok(None);
-    };
+    }
+    let text = read_text(path, "model file")?;
     let is_structure = text.lines().any(|l| {
         let l = l.trim();
         l.starts_with("schema") && l.contains(acoss_analyses::cases::shapes::SCHEMA)

@@ -73,3 +73,9 @@ pub fn option_message(field: &str, value: &str, reason: &str) -> String {
     };
     format!("option {flag} = {value}: {reason}")
 }
+
+/// An output set that could not be written: the path and the reason, exit 2 (the output
+/// place is the user's choice: an unwritable, missing or file-typed `--out`).
+pub fn output_error(e: acoss_viz::CommitError) -> anyhow::Error {
+    anyhow::Error::new(BadInput(e.to_string()))
+}

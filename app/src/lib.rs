@@ -11,13 +11,20 @@ pub mod cli;
 pub mod cmd;
 pub mod context;
 pub mod error;
+pub mod ranges;
 
 use clap::Parser;
 use std::ffi::OsString;
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 
 /// Runs the process's command line and returns its exit code.
 pub fn main_with_exit_code() -> i32 {
+    // A panic is reported as one line by `run_args`; the default hook's message and
+    // backtrace only with RUST_BACKTRACE set. (Only the binary: tests keep the default hook
+    // so that a failing assertion shows.)
+    if std::env::var_os("RUST_BACKTRACE").is_none() {
+        std::panic::set_hook(Box::new(|_| {}));
+    }
     run_args(
         std::env::args_os(),
         &mut std::io::stdout().lock(),
@@ -39,7 +46,28 @@ where
         Err(e) => {
             // Help and version go to `out` with exit 0; usage errors to `err` with exit 2.
             let code = e.exit_code();
-            let text = e.render().ansi().to_string();
+            // Colours only on a terminal and without NO_COLOR (https://no-color.org).
+            let to_out = code == 0;
+            let tty = if to_out {
+                std::io::stdout().is_terminal()
+            } else {
+                std::io::stderr().is_terminal()
+            };
+            let colour = tty && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+            let mut text = if colour {
+                e.render().ansi().to_string()
+            } else {
+                e.render().to_string()
+            };
+            // A value out of its range is one line (option, value, range); usage errors keep
+            // clap's usage and hints.
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::ValueValidation | clap::error::ErrorKind::InvalidValue
+            ) && let Some(first) = text.lines().next()
+            {
+                text = format!("{first}\n");
+            }
             let _ = if code == 0 {
                 write!(out, "{text}")
             } else {
@@ -84,5 +112,6 @@ pub fn run(cli: cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Era(a) => cmd::verbs::era(a, out),
         cli::Command::Modes(a) => cmd::verbs::modes(a, out),
         cli::Command::Inspect(a) => cmd::files::inspect(a, out),
+        cli::Command::Verify(a) => cmd::files::verify(&a.dir, out),
     }
 }

@@ -195,17 +195,25 @@ fn time_histories_are_on_the_time_timeline() {
 
 #[test]
 fn same_command_gives_same_data() {
-    // Deterministic: CSV and JSON are byte-identical across runs (the .rrd embeds the
-    // SDK's per-message row ids and timestamps, so only its content is comparable).
+    // Deterministic: CSV and PNG are byte-identical across runs, the JSON too but for the
+    // checksum of the .rrd in its manifest (the .rrd embeds the SDK's per-message row ids
+    // and timestamps, so only its content is comparable).
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
     run_json("fig-5-2", a.path());
     run_json("fig-5-2", b.path());
-    for ext in ["csv", "json", "png"] {
+    for ext in ["csv", "png"] {
         let x = std::fs::read(a.path().join(format!("fig-5-2.{ext}"))).unwrap();
         let y = std::fs::read(b.path().join(format!("fig-5-2.{ext}"))).unwrap();
         assert!(x == y, "{ext} differs between runs");
     }
+    // The JSON is identical but for its manifest's checksum of the .rrd.
+    let json = |d: &std::path::Path| -> serde_json::Value {
+        let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("fig-5-2.json")).unwrap()).unwrap();
+        v["files"]["fig-5-2.rrd"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(json(a.path()), json(b.path()), "json differs between runs");
     let sa = summarize(&std::fs::read(a.path().join("fig-5-2.rrd")).unwrap()).unwrap();
     let sb = summarize(&std::fs::read(b.path().join("fig-5-2.rrd")).unwrap()).unwrap();
     assert_eq!(sa, sb);

@@ -32,7 +32,7 @@ use acoss_analyses::plot::FigureData;
 use std::path::Path;
 
 pub use build::Meta;
-pub use files::{Outputs, write_atomic};
+pub use files::{CommitError, Outputs, write_atomic};
 
 /// Errors while producing files.
 #[derive(Debug, thiserror::Error)]
@@ -78,6 +78,7 @@ pub fn figure_outputs(
         );
     }
     out.add(dir.join(format!("{}.json", meta.id)), json_bytes(meta.id, record)?);
+    out.set_manifest(dir.join(format!("{}.json", meta.id)));
     Ok(out)
 }
 

@@ -65,7 +65,10 @@ impl DataTable {
         self.columns.first().map_or(0, |c| c.data.len())
     }
 
-    /// Checks that the columns are equally long and their names unique.
+    /// Checks that the columns are equally long, their names unique and their numbers not
+    /// +∞ (a result that overflowed; never plotted), and that no numeric column is all
+    /// gaps (a curve that failed everywhere). A NaN is a gap; −∞ is the logarithm of an
+    /// exact zero (σ₃ = 0 of a rank-2 plant in dB), drawn as a gap and written as `-inf`.
     pub fn validate(&self) -> Result<(), String> {
         let n = self.rows();
         let mut names = std::collections::BTreeSet::new();
@@ -75,6 +78,19 @@ impl DataTable {
             }
             if !names.insert(c.name.as_str()) {
                 return Err(format!("duplicate column `{}`", c.name));
+            }
+            if let ColumnData::Num(v) = &c.data {
+                if let Some(i) = v.iter().position(|x| *x == f64::INFINITY) {
+                    return Err(format!(
+                        "column `{}` row {} is {}: a result overflowed",
+                        c.name,
+                        i + 1,
+                        v[i]
+                    ));
+                }
+                if n > 0 && v.iter().all(|x| x.is_nan()) {
+                    return Err(format!("column `{}` has no finite value in {n} rows", c.name));
+                }
             }
         }
         Ok(())
@@ -411,16 +427,32 @@ mod tests {
             columns: vec![
                 Column {
                     name: "a,b".into(),
-                    data: ColumnData::Text(vec!["x\"y".into()]),
+                    data: ColumnData::Text(vec!["x\"y".into(), "z".into()]),
                 },
                 Column {
                     name: "v".into(),
-                    data: ColumnData::Num(vec![f64::NAN]),
+                    data: ColumnData::Num(vec![f64::NAN, 1.5]),
                 },
             ],
             style: NumberStyle::Plain,
         };
-        assert_eq!(t.csv(), "\"a,b\",v\n\"x\"\"y\",\n");
+        assert_eq!(t.csv(), "\"a,b\",v\n\"x\"\"y\",\nz,1.5\n");
         assert!(t.validate().is_ok());
+        // +∞ (an overflow) and a column of gaps only are refused; −∞ (log of a zero) is not.
+        let with = |v: Vec<f64>| DataTable {
+            columns: vec![Column {
+                name: "v".into(),
+                data: ColumnData::Num(v),
+            }],
+            style: NumberStyle::Plain,
+        };
+        assert!(with(vec![1.0, f64::INFINITY]).validate().unwrap_err().contains("row 2"));
+        assert!(
+            with(vec![f64::NAN, f64::NAN])
+                .validate()
+                .unwrap_err()
+                .contains("no finite value")
+        );
+        assert!(with(vec![f64::NEG_INFINITY, 0.0]).validate().is_ok());
     }
 }

@@ -95,6 +95,11 @@ fn default_unit() -> String {
     "m".into()
 }
 
+/// Most nodes a structure may have (the recording draws every one in every frame).
+pub const MAX_NODES: usize = 200_000;
+/// Most node translations (modes × nodes) a structure may carry.
+pub const MAX_NODE_MODES: usize = 5_000_000;
+
 /// Schema tag of the structure file format.
 pub const SCHEMA: &str = "acoss-structure-modes/1";
 
@@ -151,6 +156,47 @@ impl StructureModes {
                     format!("points[{i}].node"),
                     p.node.to_string(),
                     &format!("must be < {n}"),
+                ));
+            }
+        }
+        if n > MAX_NODES {
+            return Err(bad(
+                "nodes".into(),
+                format!("{n} nodes"),
+                &format!("at most {MAX_NODES} nodes are animated"),
+            ));
+        }
+        if self.modes.len().saturating_mul(n) > MAX_NODE_MODES {
+            return Err(bad(
+                "modes".into(),
+                format!("{} modes × {n} nodes", self.modes.len()),
+                &format!(
+                    "at most {MAX_NODE_MODES} node translations in all (the recording holds every frame of every mode)"
+                ),
+            ));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if !matches!(p.kind.as_str(), "" | "target" | "actuator" | "sensor" | "value") {
+                return Err(bad(
+                    format!("points[{i}].kind"),
+                    format!("\"{}\"", p.kind),
+                    "must be \"target\", \"actuator\", \"sensor\", \"value\" or absent",
+                ));
+            }
+        }
+        for (i, b) in self.boxes.iter().enumerate() {
+            if b.center.iter().any(|v| !v.is_finite()) {
+                return Err(bad(
+                    format!("boxes[{i}].center"),
+                    format!("{:?}", b.center),
+                    "must be finite",
+                ));
+            }
+            if b.half_size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(bad(
+                    format!("boxes[{i}].half_size"),
+                    format!("{:?}", b.half_size),
+                    "every half size must be finite and > 0",
                 ));
             }
         }

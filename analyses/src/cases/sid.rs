@@ -409,12 +409,20 @@ pub fn identify(
                 })
                 .min_by(|a, b| (a.freq_hz - f_pred).abs().total_cmp(&(b.freq_hz - f_pred).abs()))
                 .ok_or_else(|| {
-                    CasesError::Numerical(format!(
-                        "ERA found no mode within {:.0} % of the predicted {:.4} Hz (flexible mode {})",
-                        100.0 * opts.search_band,
-                        f_pred,
-                        j + 1
-                    ))
+                    // The realisation order is the user's choice (`--era-order`): an order
+                    // too low to hold this mode beside its neighbours is an input error.
+                    CasesError::InvalidParameter {
+                        field: "era_order".into(),
+                        value: opts.order.to_string(),
+                        reason: format!(
+                            "ERA of order {} ({} modes) found no mode within {:.0} % of the predicted {:.4} Hz (flexible mode {}): raise the order",
+                            opts.order,
+                            opts.order / 2,
+                            100.0 * opts.search_band,
+                            f_pred,
+                            j + 1
+                        ),
+                    }
                 })?
                 .clone();
             let era_estimate = (best.freq_hz, best.zeta);

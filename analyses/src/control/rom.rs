@@ -93,9 +93,18 @@ pub fn select_rom(truth: &ModalModel, cutoff_rad_per_s: f64, rel_tol: f64) -> Re
     let gains: Vec<f64> = truth.modes.iter().map(peak).collect();
     let max = gains.iter().cloned().filter(|g| g.is_finite()).fold(0.0, f64::max);
     if max <= 0.0 {
-        return Err(ControlError::InvalidModel(
-            "every flexible mode has zero influence coefficients".into(),
-        ));
+        let flexible = truth.modes.iter().filter(|m| m.omega_rad_per_s > 0.0).count();
+        return Err(ControlError::InvalidModel(if flexible == 0 {
+            format!(
+                "all {} modes are rigid-body modes (ω = 0): the reduced-order model of Section 6 needs at least one flexible mode",
+                truth.modes.len()
+            )
+        } else {
+            format!(
+                "every flexible mode ({flexible} of {}) has zero influence coefficients (b or c = 0)",
+                truth.modes.len()
+            )
+        }));
     }
     let mut ranking = Vec::new();
     for (m, &g) in truth.modes.iter().zip(&gains) {
@@ -173,7 +182,7 @@ pub fn multiplicative_perturbation(
             rom.n_inputs()
         )));
     }
-    Ok(omega
+    let out: Vec<Vec<f64>> = omega
         .iter()
         .map(|&w| {
             let s = c64::new(0.0, w);
@@ -188,7 +197,14 @@ pub fn multiplicative_perturbation(
                 None => vec![f64::NAN; m],
             }
         })
-        .collect())
+        .collect();
+    if !out.is_empty() && out.iter().all(|s| s.iter().all(|v| v.is_nan())) {
+        return Err(ControlError::InvalidModel(format!(
+            "Ĝ⁻¹G − I needs the ROM Ĝ(jω) invertible, and the ROM is singular at every frequency: its rank is below {m} (a {m}×{m} ROM needs at least {} modes with independent b and c)",
+            m.div_ceil(2)
+        )));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -771,13 +771,16 @@ pub fn fig_6_3(lm: &SourcedModel, setup: &NoiseSetup, n: usize) -> Result<Figure
         .sorted_by_frequency()
         .modes
         .iter()
-        .take(n)
+        // Orders below the truth's: at the truth's own order J = 0 (log₁₀ J = −∞).
+        .take(n.min(lm.model.n_modes().saturating_sub(1)))
         .map(|m| m.id)
         .collect();
     if order.is_empty() {
-        return Err(IdentError::InvalidModel(
-            "the order sweep needs at least one mode".into(),
-        ));
+        return Err(IdentError::InvalidModel(format!(
+            "{}: the order sweep of Fig. 6-3 fits models with fewer modes than the truth: it needs a truth of at least 2 modes (this one has {})",
+            lm.source,
+            lm.model.n_modes()
+        )));
     }
     let opts = ExactOptions::position(setup.u0, setup.r0);
     let pts = order_sweep(&lm.model, &order, &opts, &MinimizeOptions::default())?;
@@ -785,8 +788,10 @@ pub fn fig_6_3(lm: &SourcedModel, setup: &NoiseSetup, n: usize) -> Result<Figure
     let x: Vec<f64> = pts.iter().map(|p| p.n_modes as f64).collect();
     let all: Vec<f64> = pts.iter().map(|p| p.j_all / j0).collect();
     let add: Vec<f64> = pts.iter().map(|p| p.j_add_one / j0).collect();
-    let log_all: Vec<f64> = all.iter().map(|v| v.log10()).collect();
-    let log_add: Vec<f64> = add.iter().map(|v| v.log10()).collect();
+    // J = 0 (a model that reproduces the truth to rounding) has no logarithm: a gap.
+    let log = |v: &f64| if *v > 0.0 { v.log10() } else { f64::NAN };
+    let log_all: Vec<f64> = all.iter().map(log).collect();
+    let log_add: Vec<f64> = add.iter().map(log).collect();
     let mut p = LinePanel::new(
         "likelihood",
         "minimum of J relative to J with no model (log₁₀)",

@@ -58,6 +58,9 @@ pub fn model_use(p: &CasesPreset) -> ModelUse {
 
 fn cases_err(e: CasesError) -> anyhow::Error {
     match e {
+        CasesError::InvalidParameter { field, value, reason } if field == "era_order" || field == "lqr_weight" => {
+            BadInput(format!("option --{} = {value}: {reason}", field.replace('_', "-"))).into()
+        }
         CasesError::InvalidParameter { .. } => BadInput(format!("{}: {e}", acoss_assets::CASES_BOOM.path)).into(),
         other => anyhow::anyhow!(other),
     }

@@ -81,6 +81,22 @@ pub fn ident_err(e: IdentError) -> anyhow::Error {
     }
 }
 
+/// [`ident_err`] for a run on the user's model: a minimisation that does not converge or
+/// a Hessian that is not positive definite is then caused by the model (a parameter the
+/// experiment cannot determine), so it is bad input (exit 2) with that explanation; on the
+/// report's own inputs it stays an internal failure.
+pub fn ident_err_in(ctx: &Ctx) -> impl Fn(IdentError) -> anyhow::Error + '_ {
+    move |e| match e {
+        IdentError::NoConvergence(_) | IdentError::NotPositiveDefinite(_) if !ctx.uses_report_inputs() => {
+            anyhow::Error::new(BadInput(format!(
+                "{}: {e}: the expected likelihood has no well-defined minimum for this model (a parameter this experiment cannot determine, e.g. a mode with zero influence coefficients on the test inputs or sensors, or two modes closer than the experiment resolves)",
+                ctx.model_override.as_ref().map_or("the model", |m| m.source.as_str())
+            )))
+        }
+        other => ident_err(other),
+    }
+}
+
 fn printed_table(id: &str) -> anyhow::Result<PrintedErrorTable> {
     for a in acoss_assets::ERROR_TABLES_PRINTED {
         let tables = parse_error_tables(a.text).map_err(|e| anyhow::anyhow!("{}: {e}", a.path))?;
@@ -344,7 +360,7 @@ pub fn run(e: &Item<'_>, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> 
             table_product(
                 e.id,
                 r,
-                st::error_table(tid, &printed, &lm, &setup, compare).map_err(ident_err)?,
+                st::error_table(tid, &printed, &lm, &setup, compare).map_err(ident_err_in(ctx))?,
             )
         }
         IdentPreset::Table65 => {
@@ -362,7 +378,7 @@ pub fn run(e: &Item<'_>, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> 
             table_product(
                 e.id,
                 r,
-                st::table_6_5(&lm, &setups, printed.as_ref()).map_err(ident_err)?,
+                st::table_6_5(&lm, &setups, printed.as_ref()).map_err(ident_err_in(ctx))?,
             )
         }
         IdentPreset::Table66 => {
@@ -370,7 +386,7 @@ pub fn run(e: &Item<'_>, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> 
             table_product(
                 e.id,
                 r,
-                st::table_6_6(&lm, &setup, printed.as_ref()).map_err(ident_err)?,
+                st::table_6_6(&lm, &setup, printed.as_ref()).map_err(ident_err_in(ctx))?,
             )
         }
         IdentPreset::Table67 => {
@@ -378,13 +394,13 @@ pub fn run(e: &Item<'_>, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> 
             table_product(
                 e.id,
                 r,
-                st::table_6_7(&lm, &setup, printed.as_ref()).map_err(ident_err)?,
+                st::table_6_7(&lm, &setup, printed.as_ref()).map_err(ident_err_in(ctx))?,
             )
         }
         IdentPreset::Table68 | IdentPreset::Table69 => {
             let lm = ctx.model_or(ADVANCED)?;
             let setup = ctx.noise_setup(TestSignal::Ts1, OutputKind::Position, T_ID_300)?;
-            let (_, study) = st::truncation_study(&lm, &setup, 10).map_err(ident_err)?;
+            let (_, study) = st::truncation_study(&lm, &setup, 10).map_err(ident_err_in(ctx))?;
             let t = if matches!(p, IdentPreset::Table68) {
                 st::table_6_8(&lm, &setup, &study)
             } else {
@@ -392,22 +408,26 @@ pub fn run(e: &Item<'_>, p: &IdentPreset, ctx: &Ctx) -> anyhow::Result<Product> 
             };
             table_product(e.id, r, t)
         }
-        IdentPreset::Fig53 => figure_product(e.id, r, st::fig_5_3(ZETA).map_err(ident_err)?),
-        IdentPreset::Fig54 => figure_product(e.id, r, st::fig_5_4(ZETA).map_err(ident_err)?),
+        IdentPreset::Fig53 => figure_product(e.id, r, st::fig_5_3(ZETA).map_err(ident_err_in(ctx))?),
+        IdentPreset::Fig54 => figure_product(e.id, r, st::fig_5_4(ZETA).map_err(ident_err_in(ctx))?),
         IdentPreset::Fig63 => {
             let lm = ctx.model_or(ADVANCED)?;
             let setup = ctx.noise_setup(TestSignal::Ts1, OutputKind::Position, 1.0)?;
-            figure_product(e.id, r, st::fig_6_3(&lm, &setup, 10).map_err(ident_err)?)
+            figure_product(e.id, r, st::fig_6_3(&lm, &setup, 10).map_err(ident_err_in(ctx))?)
         }
         IdentPreset::Errors(default_model) => {
             let lm = ctx.model_or(default_model)?;
             let setup = ctx.noise_setup(TestSignal::Ts1, OutputKind::Position, T_ID_300)?;
             let comparison = if default_model == BASELINE && ctx.uses_report_inputs() {
-                st::baseline_times(&lm).map_err(ident_err)?
+                st::baseline_times(&lm).map_err(ident_err_in(ctx))?
             } else {
                 serde_json::json!("the printed values are compared in table-6-2 / table-6-3")
             };
-            figure_product(e.id, r, st::error_chart(&lm, &setup, comparison).map_err(ident_err)?)
+            figure_product(
+                e.id,
+                r,
+                st::error_chart(&lm, &setup, comparison).map_err(ident_err_in(ctx))?,
+            )
         }
         IdentPreset::Bounds(default_model, output, caption) => {
             let lm = ctx.model_or(default_model)?;

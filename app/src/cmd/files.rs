@@ -292,8 +292,7 @@ pub fn import(a: &ImportArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("internal: the imported model does not read back: {e}"))?;
     let mut o = acoss_viz::Outputs::new();
     o.add(a.out.clone(), text.into_bytes());
-    o.commit()
-        .map_err(|e| BadInput(format!("{}: cannot write model file: {e}", a.out.display())))?;
+    o.commit().map_err(crate::error::output_error)?;
     let hz = |w: f64| acoss_analyses::fmt::short(w / (2.0 * std::f64::consts::PI), 5);
     let top = model.modes.last().map_or(0.0, |m| m.omega_rad_per_s);
     writeln!(
@@ -319,4 +318,47 @@ pub fn import(a: &ImportArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// `acoss verify DIR`: completes interrupted commits of dead runs, removes their
+/// temporaries, then checks every manifest (`<id>.json` → sizes and SHA-256 of the set's
+/// other files). Exit 2 naming the torn sets.
+pub fn verify(dir: &Path, out: &mut dyn Write) -> anyhow::Result<()> {
+    if !dir.is_dir() {
+        return bad_input(format!("{}: not a directory", dir.display()));
+    }
+    let r = acoss_viz::files::recover(dir).map_err(crate::error::output_error)?;
+    for j in &r.completed {
+        writeln!(out, "completed an interrupted commit ({})", j.display())?;
+    }
+    if !r.removed.is_empty() {
+        writeln!(out, "removed {} temporaries of killed runs", r.removed.len())?;
+    }
+    let sets =
+        acoss_viz::files::verify_dir(dir).map_err(|e| BadInput(format!("{}: cannot read: {e}", dir.display())))?;
+    let torn: Vec<&acoss_viz::files::SetCheck> = sets.iter().filter(|s| !s.problems.is_empty()).collect();
+    writeln!(
+        out,
+        "{}: {} complete output sets, {} torn",
+        dir.display(),
+        sets.len() - torn.len(),
+        torn.len()
+    )?;
+    if torn.is_empty() {
+        return Ok(());
+    }
+    let list: Vec<String> = torn
+        .iter()
+        .map(|s| {
+            format!(
+                "{} ({})",
+                s.manifest
+                    .file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_default(),
+                s.problems.join("; ")
+            )
+        })
+        .collect();
+    bad_input(format!("{}: torn output sets: {}", dir.display(), list.join(" | ")))
 }

@@ -3,7 +3,7 @@
 
 use crate::cli::{ModelArgs, ModelCommand, SyntheticArgs};
 use crate::context::load_spec;
-use crate::error::{BadInput, bad_input};
+use crate::error::bad_input;
 use acoss_analyses::fmt::short;
 use acoss_analyses::synthetic::{SyntheticSpec, modal_model};
 
@@ -38,14 +38,41 @@ fn synthetic(a: &SyntheticArgs, out: &mut dyn std::io::Write) -> anyhow::Result<
         Some(p) => {
             let mut o = acoss_viz::Outputs::new();
             o.add(p.clone(), text.into_bytes());
-            o.commit()
-                .map_err(|e| BadInput(format!("{}: cannot write model file: {e}", p.display())))?;
+            o.commit().map_err(crate::error::output_error)?;
         }
     }
     Ok(())
 }
 
 fn show(spec: &str, out: &mut dyn std::io::Write) -> anyhow::Result<()> {
+    // A structure file (schema acoss-structure-modes/1) is shown as one.
+    if let Some((s, src)) = crate::context::load_structure(std::path::Path::new(spec))? {
+        writeln!(
+            out,
+            "structure {} ({src}; schema {})",
+            s.name,
+            acoss_analyses::cases::shapes::SCHEMA
+        )?;
+        writeln!(
+            out,
+            "geometry  {} nodes, {} polylines, {} labelled points, {} boxes; extent {} {}",
+            s.nodes.len(),
+            s.lines.len(),
+            s.points.len(),
+            s.boxes.len(),
+            short(s.extent(), 4),
+            s.length_unit
+        )?;
+        writeln!(out, "{} modes:", s.modes.len())?;
+        for (k, m) in s.modes.iter().enumerate() {
+            writeln!(out, "  {:>4}  {:>12} Hz  {}", k + 1, short(m.freq_hz, 6), m.label)?;
+        }
+        writeln!(
+            out,
+            "(animate with `acoss modes {spec}`; a structure file has no influence coefficients, so the analyses need a modal model)"
+        )?;
+        return Ok(());
+    }
     let lm = load_spec(spec)?;
     let m = &lm.model;
     writeln!(out, "model     {} ({})", m.name, lm.source)?;

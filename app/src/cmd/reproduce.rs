@@ -87,6 +87,5 @@ pub fn write_index(dir: &std::path::Path, only: Option<&str>) -> anyhow::Result<
         })
         .collect();
     let html = index_html("acoss recordings", &items);
-    acoss_viz::write_atomic(&dir.join("index.html"), html.as_bytes())
-        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.join("index.html").display()))
+    acoss_viz::write_atomic(&dir.join("index.html"), html.as_bytes()).map_err(crate::error::output_error)
 }

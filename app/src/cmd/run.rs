@@ -35,6 +35,7 @@ pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
                 dir.join(format!("{}.json", t.id)),
                 acoss_viz::json_bytes(&t.id, &t.json)?,
             );
+            o.set_manifest(dir.join(format!("{}.json", t.id)));
             Ok(o)
         }
     }
@@ -44,7 +45,7 @@ pub fn outputs(dir: &Path, product: &Product) -> anyhow::Result<Outputs> {
 pub fn run_entry(entry: &Entry, ctx: &Ctx, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let product = entry.run(ctx)?;
     let out = outputs(dir, &product)?;
-    Ok(out.commit()?)
+    out.commit().map_err(crate::error::output_error)
 }
 
 /// Runs `acoss run`.

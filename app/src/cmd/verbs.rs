@@ -56,7 +56,7 @@ fn dest(o: &VerbOut, verb: &str) -> anyhow::Result<Dest> {
 
 fn write_product(d: &Dest, product: Product, out: &mut dyn Write) -> anyhow::Result<()> {
     let files = outputs(&d.dir, &product)?;
-    for p in files.commit()? {
+    for p in files.commit().map_err(crate::error::output_error)? {
         writeln!(out, "{}", p.display())?;
     }
     Ok(())
@@ -163,6 +163,13 @@ fn controller(path: &Path) -> anyhow::Result<StateSpaceFile> {
         let arrays = acoss_analyses::formats::mat::read(&bytes, &shown).map_err(|e| BadInput(e.to_string()))?;
         acoss_analyses::formats::import::state_space_from_mat(&arrays, &shown).map_err(|e| BadInput(e.to_string()))?
     } else {
+        if bytes.len() as u64 > crate::context::MAX_TEXT_FILE_BYTES {
+            return bad_input(format!(
+                "{shown}: {} bytes: a controller file is at most {} MiB",
+                bytes.len(),
+                crate::context::MAX_TEXT_FILE_BYTES >> 20
+            ));
+        }
         let text = String::from_utf8(bytes)
             .map_err(|_| BadInput(format!("{shown}: not a text (TOML/JSON) or MAT controller file")))?;
         let json = shown.to_ascii_lowercase().ends_with(".json");
@@ -316,7 +323,7 @@ pub fn lqg(a: LqgArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         };
         files.add(path.clone(), bytes);
     }
-    let written = files.commit()?;
+    let written = files.commit().map_err(crate::error::output_error)?;
     for p in written {
         writeln!(out, "{}", p.display())?;
     }
@@ -469,6 +476,13 @@ pub fn modes(a: ModesArgs, out: &mut dyn Write) -> anyhow::Result<()> {
             return bad_input(format!("{shown}: a MAT file has no geometry or mode shapes to animate"));
         }
         None => {
+            if bytes.len() as u64 > crate::context::MAX_TEXT_FILE_BYTES {
+                return bad_input(format!(
+                    "{shown}: {} bytes: a structure file is at most {} MiB",
+                    bytes.len(),
+                    crate::context::MAX_TEXT_FILE_BYTES >> 20
+                ));
+            }
             let text = String::from_utf8(bytes)
                 .map_err(|_| BadInput(format!("{shown}: not a text (TOML) structure file or a universal file")))?;
             (
@@ -492,7 +506,7 @@ pub fn modes(a: ModesArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     if let (Some(p), Some(text)) = (&a.save_uff, uff_text) {
         files.add(p.clone(), text.into_bytes());
     }
-    for p in files.commit()? {
+    for p in files.commit().map_err(crate::error::output_error)? {
         writeln!(out, "{}", p.display())?;
     }
     Ok(())
