@@ -183,12 +183,12 @@ impl Outputs {
                     .unwrap_or_else(|| "out".into());
                 // tempfile creates the staged file exclusively (never through an existing
                 // name or link) and removes it if this run fails before keeping it.
-                let mut f = tempfile::Builder::new()
-                    .prefix(&format!("{STAGE_PREFIX}{pid}-{nonce}-{k}-"))
-                    .suffix(&format!("-{name}"))
-                    .rand_bytes(4)
-                    .tempfile_in(&dir)
-                    .map_err(cerr(p, "write"))?;
+                let (prefix, suffix) = (format!("{STAGE_PREFIX}{pid}-{nonce}-{k}-"), format!("-{name}"));
+                let mut builder = tempfile::Builder::new();
+                builder.prefix(&prefix).suffix(&suffix).rand_bytes(4);
+                #[cfg(unix)]
+                builder.permissions(permissions_for(p));
+                let mut f = builder.tempfile_in(&dir).map_err(cerr(p, "write"))?;
                 f.write_all(b).map_err(cerr(p, "write"))?;
                 f.as_file().sync_all().map_err(cerr(p, "write"))?;
                 let s = f.into_temp_path().keep().map_err(|e| cerr(p, "write")(e.error))?;
@@ -267,6 +267,17 @@ impl Outputs {
         sync_dir(jdir);
         drop(locks);
         Ok(written)
+    }
+}
+
+/// The permissions of the file being replaced, or rw-r--r-- for a new one (tempfile's
+/// own default, rw-------, would hide recordings from the other users of a machine).
+#[cfg(unix)]
+fn permissions_for(target: &Path) -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt;
+    match std::fs::metadata(target) {
+        Ok(m) => m.permissions(),
+        Err(_) => std::fs::Permissions::from_mode(0o644),
     }
 }
 
@@ -453,6 +464,12 @@ mod tests {
         o.set_manifest(d.path().join("x.json"));
         let w = o.commit().unwrap();
         assert_eq!(w.last().unwrap(), &d.path().join("x.json"), "manifest renamed last");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(d.path().join("x.png")).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode, 0o644, "new files are rw-r--r--");
+        }
         let v = verify_dir(d.path()).unwrap();
         assert_eq!((v.len(), v[0].files, v[0].problems.len()), (1, 2, 0));
         std::fs::write(d.path().join("x.png"), [9]).unwrap();
