@@ -384,3 +384,24 @@ fn write_peer_check_files() {
     )
     .unwrap();
 }
+
+/// Regressions found by the fuzz targets (fuzz/, issue 17), kept as files:
+/// * `state_space-static-gain-round-trip.toml` — a static gain (only `d`) loaded, but
+///   its TOML (C with p empty rows) did not load back;
+/// * `mat-timeout.mat` — a MAT variable of 0 × (2^64 − 2^31) (a negative int32
+///   dimension) was accepted, and building C from it looped for ever.
+#[test]
+fn fuzz_regressions() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+    let text = std::fs::read_to_string(dir.join("state_space-static-gain-round-trip.toml")).unwrap();
+    let f = acoss_analyses::lti::file::StateSpaceFile::parse(&text, false).unwrap();
+    let back = acoss_analyses::lti::file::StateSpaceFile::parse(&f.to_toml_string(), false).unwrap();
+    assert_eq!(back.ss.d, f.ss.d);
+    let t = std::time::Instant::now();
+    let e = mat::read(&std::fs::read(dir.join("mat-timeout.mat")).unwrap(), "t.mat").unwrap_err();
+    assert!(
+        e.to_string().contains("variable C") && e.to_string().contains("negative"),
+        "{e}"
+    );
+    assert!(t.elapsed().as_secs_f64() < 1.0);
+}

@@ -59,12 +59,10 @@ where
             } else {
                 e.render().to_string()
             };
-            // A value out of its range is one line (option, value, range); usage errors keep
-            // clap's usage and hints.
-            if matches!(
-                e.kind(),
-                clap::error::ErrorKind::ValueValidation | clap::error::ErrorKind::InvalidValue
-            ) && let Some(first) = text.lines().next()
+            // A value out of its range is one line (option, value, range); other usage
+            // errors keep clap's possible values, usage and hints.
+            if e.kind() == clap::error::ErrorKind::ValueValidation
+                && let Some(first) = text.lines().next()
             {
                 text = format!("{first}\n");
             }

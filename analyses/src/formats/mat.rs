@@ -97,6 +97,20 @@ pub fn read(bytes: &[u8], file: &str) -> Result<Vec<MatArray>, FormatError> {
                 "only two-dimensional arrays are used",
             ));
         }
+        // Dimensions are stored as int32: a negative one arrives as a huge usize. Both must
+        // fit i32 and their product the data (checked below); an empty array with a huge
+        // dimension (0 × 2^64 − 2^31) would make every loop over columns endless.
+        if size.iter().any(|d| *d > i32::MAX as usize) || size[0].checked_mul(size[1]).is_none() {
+            return Err(FormatError::new(
+                file,
+                format!("variable {}", a.name()),
+                format!(
+                    "dimensions {:?}",
+                    size.iter().map(|d| *d as i64 as i32).collect::<Vec<_>>()
+                ),
+                "negative or beyond 2^31 − 1",
+            ));
+        }
         let (re, im) = to_f64(a.data());
         if re.len() != size[0] * size[1] || im.as_ref().is_some_and(|v| v.len() != re.len()) {
             return Err(FormatError::new(

@@ -64,9 +64,22 @@ pub fn sample_mode(
                     "exact"
                 }
             ),
-            reason: format!(
-                "mode {id} (ω = {omega} rad/s, ζ = {zeta}) samples to an unstable A (spectral radius {rho:.6}); the small-T form I + FT needs ωT < 2ζ, use the exact ZOH or a shorter sample interval"
-            ),
+            reason: if disc == Discretization::SmallT {
+                format!(
+                    "mode {id} (ω = {} rad/s, ζ = {}) samples to an unstable A (spectral radius {rho:.6}); the small-T form I + FT needs ωT < 2ζ, use the exact ZOH or a shorter sample interval",
+                    crate::fmt::short(omega, 6),
+                    crate::fmt::short(zeta, 4)
+                )
+            } else {
+                // The exact ZOH of a stable mode has radius e^(−ζωT) < 1; it rounds to 1
+                // when ζωT is below the rounding of 1.
+                format!(
+                    "mode {id} (ω = {} rad/s, ζ = {}) decays by e^(−ζωT) = 1 − {} per sample, below the rounding of 1: raise the sample interval or the mode's ζω",
+                    crate::fmt::short(omega, 6),
+                    crate::fmt::short(zeta, 4),
+                    crate::fmt::short(zeta * omega * t, 3)
+                )
+            },
         });
     }
     let cm = Mat::from_fn(c.len(), 2, |i, j| if j == col { c[i] } else { 0.0 });

@@ -377,7 +377,12 @@ impl StateSpaceFile {
             feedback: self.feedback,
             a: rows(&self.ss.a),
             b: rows(&self.ss.b),
-            c: rows(&self.ss.c),
+            // A static gain (n = 0) has C with no rows, as the reader wants it.
+            c: if self.ss.a.nrows() == 0 {
+                Vec::new()
+            } else {
+                rows(&self.ss.c)
+            },
             d: rows(&self.ss.d),
             inputs: &self.inputs,
             outputs: &self.outputs,

@@ -131,6 +131,12 @@ fn lik_err(lm: &LoadedModel, e: LikelihoodError) -> anyhow::Error {
             anyhow::Error::new(BadInput(crate::error::option_message(field, &value, &reason)))
         }
         LikelihoodError::InvalidModel(m) => anyhow::Error::new(BadInput(format!("{}: {m}", lm.source))),
+        // A numerical failure on the user's model (not on an embedded one) is caused by the
+        // model: exit 2 with the reason.
+        other if !lm.source.starts_with("embedded:") => anyhow::Error::new(BadInput(format!(
+            "{}: {other}: the likelihood is not computable for this model (its values or scales are beyond what the sampled filter equations resolve)",
+            lm.source
+        ))),
         other => anyhow::anyhow!(other),
     }
 }
