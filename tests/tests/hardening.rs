@@ -88,6 +88,8 @@ fn hostile_inputs_exit_2_with_the_reason() {
     let b_neg0 = m("bneg0.toml", &first_b("-0.0"));
     let b_sub = m("bsub.toml", &first_b("5e-324"));
     let b_huge = m("bhuge.toml", &first_b("1e308"));
+    let b_max = m("b_max.toml", &first_b("1e20"));
+    let w_min = m("w_min.toml", &first_mode("omega_rad_per_s", "1e-9"));
     let one = d.join("one.toml");
     assert_eq!(
         acoss(&["model", "synthetic", "--modes", "1", "--out", one.to_str().unwrap()]).code,
@@ -156,6 +158,17 @@ fn hostile_inputs_exit_2_with_the_reason() {
         ),
         case(&["run", "fig-6-3", "--model", &b_huge, "--out", o], 2, "b[0]` = 1e308"),
         case(&["run", "fig-3-9", "--model", &b_huge, "--out", o], 2, "1e-100 .. 1e20"),
+        // At the edges of the ranges: refused with the reason, not exit 1.
+        case(
+            &["run", "likelihood-advanced", "--model", &b_max, "--out", o],
+            2,
+            "b_max.toml",
+        ),
+        case(
+            &["run", "likelihood-advanced", "--model", &w_min, "--out", o],
+            2,
+            "below the rounding of 1",
+        ),
         case(&["run", "fig-5-2", "--model", &b_huge, "--out", o], 2, "b[0]"),
         case(&["run", "fig-6-3", "--model", &z_2, "--out", o], 2, "must be < 1"),
         case(&["run", "fig-6-3", "--model", &z_all1, "--out", o], 2, "must be < 1"),
