@@ -379,27 +379,51 @@ fn draw_space(area: &Area, id: &str, s: &Space3D, (w, h): (i32, i32)) -> Result<
         return Ok(());
     }
     let margin = 30.0;
-    // Room on the right for the longest label drawn beside a point (≈ 0.6 em per glyph
-    // of the 12-pt label font), so no label runs off the canvas.
-    let label_px = items
-        .iter()
-        .filter_map(|it| match it {
-            Item3D::Points {
-                labels,
-                show_labels: true,
-                ..
-            } => labels.iter().map(|l| l.chars().count()).max(),
-            _ => None,
-        })
-        .max()
-        .map_or(0.0, |n| (n as f32 + 1.0) * 7.5 * SCALE);
-    let k = ((w as f32 - 2.0 * margin - label_px) / (x1 - x0)).min((h as f32 - 2.0 * margin) / (y1 - y0));
-    let cx = 0.5 * (x0 + x1);
+    // Labels drawn beside points must stay on the canvas: each label (≈ 0.6 em per glyph
+    // of the 12-pt font) ends at its point's x + its width. Shrink the scale only as far
+    // as the labelled points need (bisection on k), then centre what is drawn.
+    let glyph_px = 7.5 * SCALE;
+    let mut anchors: Vec<(f32, f32)> = Vec::new(); // (projected x, label width in px)
+    for it in &items {
+        if let Item3D::Points {
+            points,
+            labels,
+            show_labels: true,
+            ..
+        } = it
+        {
+            for (p, l) in points.iter().zip(labels) {
+                anchors.push((proj(*p).0, (l.chars().count() as f32 + 1.0) * glyph_px));
+            }
+        }
+    }
+    let span = |k: f32| -> (f32, f32) {
+        // Leftmost and rightmost pixel offsets relative to the projected x0, at scale k.
+        let right = anchors
+            .iter()
+            .map(|(a, lw)| (a - x0) * k + lw)
+            .fold((x1 - x0) * k, f32::max);
+        (0.0, right)
+    };
+    let room = w as f32 - 2.0 * margin;
+    let mut k = (room / (x1 - x0)).min((h as f32 - 2.0 * margin) / (y1 - y0));
+    if span(k).1 > room {
+        // The structure shrinks by at most half: labels longer than the panel is wide
+        // (the CASES station lists in a 4-column grid) are clipped rather than leaving a
+        // dot of a structure.
+        let (mut lo, mut hi) = (0.5 * k, k);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if span(mid).1 <= room { lo = mid } else { hi = mid }
+        }
+        k = lo;
+    }
+    let left = margin + 0.5 * (room - span(k).1).max(0.0);
     let cy = 0.5 * (y0 + y1);
     let to_px = |p: [f32; 3]| -> (i32, i32) {
         let (a, b, _) = proj(p);
         (
-            ((w as f32 - label_px) / 2.0 + (a - cx) * k).round() as i32,
+            (left + (a - x0) * k).round() as i32,
             (h as f32 / 2.0 - (b - cy) * k).round() as i32,
         )
     };

@@ -93,6 +93,30 @@ pub struct Op4Matrix {
 pub const MAX_DENSE: usize = 50_000_000;
 
 impl Op4Matrix {
+    /// A matrix from its entries in file order: sorted column-major, a repeated position
+    /// keeping its first value.
+    fn sorted(
+        name: String,
+        rows: usize,
+        cols: usize,
+        form: i64,
+        kind: Op4Type,
+        storage: Op4Storage,
+        mut entries: Vec<(usize, usize, f64, f64)>,
+    ) -> Self {
+        entries.sort_by_key(|e| (e.0, e.1));
+        entries.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
+        Op4Matrix {
+            name,
+            rows,
+            cols,
+            form,
+            kind,
+            storage,
+            entries,
+        }
+    }
+
     /// Whether complex.
     pub fn is_complex(&self) -> bool {
         self.kind.is_complex()
@@ -417,17 +441,7 @@ fn read_ascii(text: &str, source: &str) -> Result<Vec<Op4Matrix>, FormatError> {
             lines.pos += 1;
         }
         let _ = (r, nw);
-        entries.sort_by_key(|e| (e.0, e.1));
-        entries.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
-        out.push(Op4Matrix {
-            name,
-            rows: nrows,
-            cols,
-            form,
-            kind,
-            storage,
-            entries,
-        });
+        out.push(Op4Matrix::sorted(name, nrows, cols, form, kind, storage, entries));
     }
     Ok(out)
 }
@@ -687,17 +701,7 @@ fn read_binary(bytes: &[u8], source: &str) -> Result<Vec<Op4Matrix>, FormatError
         f.take(rest as usize, "the terminating record")?;
         f.i4("the terminating record's closing length")?;
         let _ = r;
-        entries.sort_by_key(|e| (e.0, e.1));
-        entries.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
-        out.push(Op4Matrix {
-            name,
-            rows: nrows,
-            cols,
-            form,
-            kind,
-            storage,
-            entries,
-        });
+        out.push(Op4Matrix::sorted(name, nrows, cols, form, kind, storage, entries));
     }
     Ok(out)
 }
