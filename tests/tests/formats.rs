@@ -464,3 +464,20 @@ fn single_precision_op4_agrees_with_pyyeti() {
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
+
+/// Files are told apart by extension first (a `.toml` is never taken for an OP4 file,
+/// whatever its first line), then by their first bytes; a multi-byte character where
+/// the OP4 header's name would start does not break the sniffing.
+#[test]
+fn file_kinds_by_extension_then_content() {
+    use acoss::cmd::files::{FileKind, kind_of};
+    let op4_like = b"       6       5       2       2R1      1P,3E24.17\n";
+    assert_eq!(kind_of(Path::new("x.toml"), op4_like), None);
+    assert_eq!(kind_of(Path::new("x"), op4_like), Some(FileKind::Op4));
+    assert_eq!(
+        kind_of(Path::new("x"), "# one two three four ωωωωωωωωωωωωω\n".as_bytes()),
+        None
+    );
+    assert_eq!(kind_of(Path::new("x"), b"    -1\n    15\n"), Some(FileKind::Uff));
+    assert_eq!(kind_of(Path::new("x"), b"MATLAB 5.0"), Some(FileKind::Mat));
+}

@@ -37,6 +37,8 @@ pub fn kind_of(path: &Path, bytes: &[u8]) -> Option<FileKind> {
         Some("uff" | "unv") => return Some(FileKind::Uff),
         Some("op4") => return Some(FileKind::Op4),
         Some("mat") => return Some(FileKind::Mat),
+        // acoss's own text formats are never sniffed as something else.
+        Some("toml" | "json" | "csv" | "txt") => return None,
         _ => {}
     }
     if bytes.starts_with(b"MATLAB") {
@@ -50,10 +52,14 @@ pub fn kind_of(path: &Path, bytes: &[u8]) -> Option<FileKind> {
     {
         return Some(FileKind::Uff);
     }
-    if head
-        .lines()
-        .next()
-        .is_some_and(|l| l.len() >= 32 && l[..32].split_whitespace().count() == 4)
+    // An ASCII OP4 header: four I8 integers (columns, rows, form, type), then the name.
+    let op4_header = |l: &str| {
+        l.is_char_boundary(32.min(l.len()))
+            && l.len() >= 32
+            && l[..32].split_whitespace().count() == 4
+            && l[..32].split_whitespace().all(|t| t.parse::<i64>().is_ok())
+    };
+    if head.lines().next().is_some_and(op4_header)
         || (bytes.len() >= 4 && bytes[..4] == 24u32.to_le_bytes()
             || bytes.len() >= 4 && bytes[..4] == 24u32.to_be_bytes())
     {
