@@ -316,6 +316,10 @@ pub struct EraArgs {
     /// Largest order tried (stabilisation diagram, automatic order).
     #[arg(long = "max-order", default_value_t = 40, value_parser = clap::value_parser!(u32).range(2..=400))]
     pub max_order: u32,
+    /// Also write the identified modes as a universal file (one dataset 55 per mode: the
+    /// shape at the channels, numbered 1.. in record order, frequency and damping ratio).
+    #[arg(long = "save-uff", value_name = "FILE")]
+    pub save_uff: Option<PathBuf>,
     /// Sample time in seconds, for records without a time column. Range: 1e-9 .. 1e6 s.
     #[arg(value_parser = crate::ranges::dt, long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub dt: Option<f64>,

@@ -481,3 +481,36 @@ fn file_kinds_by_extension_then_content() {
     assert_eq!(kind_of(Path::new("x"), b"    -1\n    15\n"), Some(FileKind::Uff));
     assert_eq!(kind_of(Path::new("x"), b"MATLAB 5.0"), Some(FileKind::Mat));
 }
+
+/// `acoss era --save-uff`: the identified modes as UFF 55 (a scalar per channel), read
+/// back with the frequencies and damping ratios of the ERA record (E13.5: 5e-6).
+#[test]
+fn era_save_uff_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let era = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/era");
+    let uff = dir.path().join("era-modes.uff");
+    let r = acoss(&[
+        "era",
+        era.to_str().unwrap(),
+        "--save-uff",
+        uff.to_str().unwrap(),
+        "--out",
+        d,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("era.json")).unwrap()).unwrap();
+    let modes = j["modes"].as_array().unwrap();
+    let f = acoss_analyses::formats::uff::read(&std::fs::read(&uff).unwrap(), "e.uff").unwrap();
+    assert_eq!(f.datasets.len(), modes.len());
+    for (d55, m) in f.datasets.iter().zip(modes) {
+        let acoss_analyses::formats::uff::Dataset::Modal(x) = d55 else {
+            panic!("55 expected")
+        };
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        assert!(rel(x.reals[0], m["freq_hz"].as_f64().unwrap()) < 5e-6);
+        assert!(rel(x.reals[2], m["zeta"].as_f64().unwrap()) < 5e-6);
+        assert_eq!(x.per_node(), 1);
+        assert_eq!(x.nodes.len(), m["shape"].as_array().unwrap().len());
+    }
+}

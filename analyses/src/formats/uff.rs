@@ -1154,8 +1154,8 @@ pub fn write_82(trace: i64, id: &str, nodes: &[i64]) -> String {
     s
 }
 
-/// Dataset 55: a real normal mode (analysis type 2) with 3 values per node (data
-/// characteristic 2) or 6 (3).
+/// Dataset 55: a real normal mode (analysis type 2) with 1 value per node (data
+/// characteristic 1, scalar), 3 (2, translations) or 6 (3, translations and rotations).
 #[allow(clippy::too_many_arguments)] // one argument per field of records 1-8
 pub fn write_55_normal_mode(
     ids: [&str; 5],
@@ -1172,7 +1172,12 @@ pub fn write_55_normal_mode(
         s.push_str(&pad80(id));
         s.push('\n');
     }
-    let data_ch = if per_node == 6 { 3 } else { 2 };
+    // Data characteristic: 1 scalar, 2 three translations, 3 six DOF.
+    let data_ch = match per_node {
+        1 => 1,
+        6 => 3,
+        _ => 2,
+    };
     s.push_str(&format!(
         "{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}\n",
         1, 2, data_ch, 8, 2, per_node

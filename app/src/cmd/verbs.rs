@@ -448,7 +448,49 @@ pub fn era(a: EraArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         acoss_analyses::cases::CasesError::InvalidParameter { .. } => anyhow::Error::new(BadInput(format!("era: {e}"))),
         other => anyhow::anyhow!(other),
     })?;
-    write_product(&d, figure_product(&d.name, "", st)?, out)
+    let uff = a.save_uff.as_ref().map(|_| era_modes_uff(&st.record, &records[0]));
+    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?)?;
+    if let (Some(p), Some(text)) = (&a.save_uff, uff) {
+        files.add(p.clone(), text.into_bytes());
+    }
+    for p in files.commit().map_err(crate::error::output_error)? {
+        writeln!(out, "{}", p.display())?;
+    }
+    Ok(())
+}
+
+/// The identified modes of an ERA record as UFF 55 datasets: one scalar value per
+/// channel ("node" k = channel k, 1-based), frequency, viscous damping ratio.
+fn era_modes_uff(record: &serde_json::Value, first: &Record) -> String {
+    let channels: Vec<String> = first.channels.iter().map(|c| c.name.clone()).collect();
+    let nodes: Vec<i64> = (1..=channels.len() as i64).collect();
+    let mut text = String::new();
+    for (k, m) in record["modes"].as_array().into_iter().flatten().enumerate() {
+        let shape: Vec<f64> = m["shape"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|v| v.as_f64())
+            .collect();
+        if shape.len() != nodes.len() {
+            continue;
+        }
+        let f = m["freq_hz"].as_f64().unwrap_or(0.0);
+        let z = m["zeta"].as_f64().unwrap_or(0.0);
+        let id2 = format!("ERA mode {}: {} Hz, zeta {}", k + 1, short(f, 6), short(z, 4));
+        let id3 = format!("nodes = channels: {}", channels.join(", "));
+        text.push_str(&acoss_analyses::formats::uff::write_55_normal_mode(
+            [&first.source, &id2, &id3, "written by acoss era", "NONE"],
+            k as i64 + 1,
+            f,
+            0.0,
+            z,
+            &nodes,
+            &shape,
+            1,
+        ));
+    }
+    text
 }
 
 /// `acoss modes`.
