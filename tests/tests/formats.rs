@@ -514,3 +514,60 @@ fn era_save_uff_round_trip() {
         assert_eq!(x.nodes.len(), m["shape"].as_array().unwrap().len());
     }
 }
+
+/// A file whose modes fall outside the ranges a model may hold (here 2e8 Hz, ω above
+/// 1e9 rad/s) is refused with exit 2 naming the field, not an internal failure; shape
+/// values below 1e-100 are read as 0.
+#[test]
+fn import_outside_the_model_ranges_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, freq: f64, v: f64| {
+        let text = acoss_analyses::formats::uff::write_55_normal_mode(
+            ["m", "NONE", "NONE", "NONE", "NONE"],
+            1,
+            freq,
+            1.0,
+            0.0,
+            &[1],
+            &[v, 1.0, 0.0],
+            3,
+        );
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let out = dir.path().join("m.toml");
+    let o = out.to_str().unwrap();
+    let fast = write("fast.uff", 2e8, 0.5);
+    let r = acoss(&[
+        "model",
+        "import",
+        &fast,
+        "--inputs",
+        "1:x",
+        "--outputs",
+        "1:y",
+        "--out",
+        o,
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("omega_rad_per_s"), "{}", r.stderr);
+    let tiny = write("tiny.uff", 10.0, 1e-150);
+    let r = acoss(&[
+        "model",
+        "import",
+        &tiny,
+        "--inputs",
+        "1:x",
+        "--outputs",
+        "1:y",
+        "--out",
+        o,
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("zero shape"),
+        "b = 0 after flushing 1e-150: {}",
+        r.stderr
+    );
+}

@@ -414,6 +414,10 @@ pub fn uff_mode_set(f: &UffFile, file: &str) -> Result<ModeSet, FormatError> {
     })
 }
 
+fn flush(v: f64) -> f64 {
+    if v.abs() < crate::model::COEF_MIN { 0.0 } else { v }
+}
+
 /// One picked output: a DOF and what the sensor measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputPick {
@@ -489,8 +493,9 @@ pub fn modal_model(
             id: (lo + id) as u32,
             omega_rad_per_s: omega,
             zeta,
-            b: in_rows.iter().map(|r| set.shapes[j][*r]).collect(),
-            c: out_rows.iter().map(|r| set.shapes[j][*r]).collect(),
+            // Values below the model's smallest coefficient (1e-100) are rounding of zero.
+            b: in_rows.iter().map(|r| flush(set.shapes[j][*r])).collect(),
+            c: out_rows.iter().map(|r| flush(set.shapes[j][*r])).collect(),
             label: None,
             isolator: false,
             source: Some(format!("{} mode {}", set.source, j + 1)),

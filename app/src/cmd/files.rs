@@ -294,8 +294,13 @@ pub fn import(a: &ImportArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     })?;
     let text = model.to_toml_string();
     // The written model must load as any other model file does.
-    acoss_analyses::model::ModalModel::parse(&text, acoss_analyses::model::ModelFormat::Toml)
-        .map_err(|e| anyhow::anyhow!("internal: the imported model does not read back: {e}"))?;
+    // A file's modes can fall outside the ranges a model may hold (ω above 1e9 rad/s,
+    // shape values beyond 1e20): that is the file's content, exit 2 with the field.
+    acoss_analyses::model::ModalModel::parse(&text, acoss_analyses::model::ModelFormat::Toml).map_err(|e| {
+        BadInput(format!(
+            "{shown}: the imported model is outside the ranges a model may hold (see `acoss model show`): {e}; choose other --modes or DOFs"
+        ))
+    })?;
     let mut o = acoss_viz::Outputs::new();
     o.add(a.out.clone(), text.into_bytes());
     o.commit().map_err(crate::error::output_error)?;
