@@ -119,13 +119,13 @@ impl Outputs {
                 continue;
             }
             // Files beside the manifest by name; others (a controller written elsewhere)
-            // by the path given.
+            // by absolute path, so `acoss verify` finds them from any directory.
             let key = if dir_of(p) == dir_of(m) {
                 p.file_name()
                     .map(|n| n.to_string_lossy().to_string())
                     .unwrap_or_default()
             } else {
-                p.display().to_string()
+                abs(p).display().to_string()
             };
             files.insert(key, serde_json::json!({"bytes": b.len(), "sha256": sha256_hex(b)}));
         }
@@ -161,6 +161,9 @@ impl Outputs {
     /// Commits the set (stage, lock, recover, journal, rename; see the module docs);
     /// returns the paths written.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, CommitError> {
+        if self.files.is_empty() {
+            return Ok(Vec::new());
+        }
         self.seal_manifest();
         let pid = std::process::id();
         let nonce = next_nonce();
