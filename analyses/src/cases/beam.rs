@@ -349,32 +349,10 @@ pub fn solve(p: &BoomParams, n_modes: usize) -> Result<BeamModel, CasesError> {
     let (k, m) = assemble(p)?;
     let nd = k.nrows();
     let n_modes = n_modes.min(nd);
-    // Symmetric equilibration D = diag(M)^(-1/2): the base's 1e5 kg / 1e6 kg·m² next to
-    // 0.05 kg boom elements would cost ~7 digits in the Cholesky reduction otherwise.
-    let dsc: Vec<f64> = (0..nd).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
-    let ms = Mat::from_fn(nd, nd, |i, j| dsc[i] * m[(i, j)] * dsc[j]);
-    let ks = Mat::from_fn(nd, nd, |i, j| dsc[i] * k[(i, j)] * dsc[j]);
-    let llt = ms
-        .llt(Side::Lower)
-        .map_err(|_| CasesError::Numerical("mass matrix is not positive definite".into()))?;
-    let l = llt.L().to_owned();
-    // A = L^{-1} K, then K~ = L^{-1} A^T (K symmetric).
-    let mut a = ks;
-    l.solve_lower_triangular_in_place(a.as_mut());
-    let mut kt = a.transpose().to_owned();
-    l.solve_lower_triangular_in_place(kt.as_mut());
-    let kt = Mat::from_fn(nd, nd, |i, j| 0.5 * (kt[(i, j)] + kt[(j, i)]));
-    let evd = kt
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| CasesError::Numerical("symmetric eigensolver did not converge".into()))?;
-    let s = evd.S().column_vector();
-    let mut phi = evd.U().subcols(0, n_modes).to_owned();
-    l.transpose().solve_upper_triangular_in_place(phi.as_mut());
-    for j in 0..n_modes {
-        for (i, d) in dsc.iter().enumerate() {
-            phi[(i, j)] *= d;
-        }
-    }
+    // Equilibrated Cholesky reduction (the base's 1e5 kg / 1e6 kg·m² next to 0.05 kg
+    // boom elements): crate::linalg::geneig.
+    let (s, phi) =
+        crate::linalg::geneig::sym_def_eigen(k.as_ref(), m.as_ref(), n_modes).map_err(CasesError::Numerical)?;
     let lam_max = s[nd - 1].abs().max(1.0);
     let rigid = rigid_modes(p, &m)?;
     let mut counts = [0usize; 4];

@@ -21,7 +21,7 @@ use super::uff::{Dataset, UffFile};
 use crate::cases::shapes::{ShapeMode, StationPoint, StructureModes};
 use crate::model::{InputChannel, ModalModel, Mode, OutputChannel, OutputKind, Provenance};
 use crate::records::{Channel, Record};
-use faer::{Mat, Side};
+use faer::Mat;
 use std::collections::BTreeMap;
 
 /// A degree of freedom of a mode set.
@@ -153,35 +153,13 @@ pub fn generalized_eigen(k: &[f64], m: &[f64], n: usize) -> Result<(Vec<f64>, Ve
     if k.len() != n * n || m.len() != n * n {
         return Err(format!("need two {n}×{n} matrices"));
     }
-    // Symmetric equilibration D = diag(M)^(-1/2) before the Cholesky reduction.
-    let mut dsc = vec![1.0; n];
-    for (i, d) in dsc.iter_mut().enumerate() {
-        let v = m[i * n + i];
-        if v.is_nan() || v <= 0.0 {
-            return Err(format!("mass diagonal {} = {v:e} is not positive", i + 1));
-        }
-        *d = 1.0 / v.sqrt();
-    }
-    let sym = |a: &[f64], i: usize, j: usize| 0.5 * (a[j * n + i] + a[i * n + j]) * dsc[i] * dsc[j];
-    let ms = Mat::from_fn(n, n, |i, j| sym(m, i, j));
-    let ks = Mat::from_fn(n, n, |i, j| sym(k, i, j));
-    let llt = ms
-        .llt(Side::Lower)
-        .map_err(|_| "mass matrix is not positive definite".to_string())?;
-    let l = llt.L().to_owned();
-    let mut a = ks;
-    l.solve_lower_triangular_in_place(a.as_mut());
-    let mut kt = a.transpose().to_owned();
-    l.solve_lower_triangular_in_place(kt.as_mut());
-    let kt = Mat::from_fn(n, n, |i, j| 0.5 * (kt[(i, j)] + kt[(j, i)]));
-    let evd = kt
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| "symmetric eigensolver did not converge".to_string())?;
-    let s = evd.S().column_vector();
-    let mut phi = evd.U().to_owned();
-    l.transpose().solve_upper_triangular_in_place(phi.as_mut());
-    let lam: Vec<f64> = (0..n).map(|j| s[j]).collect();
-    let vecs = (0..n).map(|j| (0..n).map(|i| phi[(i, j)] * dsc[i]).collect()).collect();
+    let sym = |a: &[f64], i: usize, j: usize| 0.5 * (a[j * n + i] + a[i * n + j]);
+    let (lam, phi) = crate::linalg::geneig::sym_def_eigen(
+        Mat::from_fn(n, n, |i, j| sym(k, i, j)).as_ref(),
+        Mat::from_fn(n, n, |i, j| sym(m, i, j)).as_ref(),
+        n,
+    )?;
+    let vecs = (0..n).map(|j| (0..n).map(|i| phi[(i, j)]).collect()).collect();
     Ok((lam, vecs))
 }
 

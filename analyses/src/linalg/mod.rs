@@ -10,6 +10,7 @@
 
 pub mod error;
 pub mod expm;
+pub mod geneig;
 pub mod lyapunov;
 pub mod riccati;
 pub mod schur;
