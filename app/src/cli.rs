@@ -234,27 +234,36 @@ pub struct IdentifiabilityArgs {
     pub out: VerbOut,
 }
 
-/// The identification experiment's options.
+/// The intensities and duration of an identification experiment (shared by
+/// `identifiability` and `likelihood`).
 #[derive(Debug, Clone, Args)]
-pub struct NoiseArgs {
+pub struct ExperimentArgs {
     /// Identification time T_ID in seconds (default 300). Range: 1e-3 .. 1e7 s.
     #[arg(value_parser = crate::ranges::t_id, long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
     pub t_id: Option<f64>,
-    /// Test signal (default ts1).
-    #[arg(long = "test-signal", value_enum)]
-    pub test_signal: Option<TestSignalArg>,
-    /// Measurement type (default position).
-    #[arg(long, value_enum)]
-    pub output: Option<OutputArg>,
     /// Test-signal intensity U0 (default: Table 3-2's U1 or U2). Range: 1e-30 .. 1e30.
     #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub u0: Option<f64>,
     /// Measurement-noise intensity R0 (default: Table 3-2's R1, R2, R3). Range: 1e-30 .. 1e30.
     #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub r0: Option<f64>,
-    /// Process-noise intensity W0 (default 0.01 U0). Range: 0 or 1e-30 .. 1e30.
+    /// Truth process-noise intensity W0 (default 0.01 U0). Range: 0 or 1e-30 .. 1e30.
     #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", allow_negative_numbers = true)]
     pub w0: Option<f64>,
+}
+
+/// The identification experiment's options.
+#[derive(Debug, Clone, Args)]
+pub struct NoiseArgs {
+    /// Test signal (default ts1).
+    #[arg(long = "test-signal", value_enum)]
+    pub test_signal: Option<TestSignalArg>,
+    /// Measurement type (default position).
+    #[arg(long, value_enum)]
+    pub output: Option<OutputArg>,
+    /// Duration and intensities.
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
 }
 
 /// `acoss likelihood`.
@@ -286,18 +295,9 @@ pub struct LikelihoodArgs {
     /// Exact zero-order hold or the small-T forms (4-5a,b).
     #[arg(long, value_enum)]
     pub discretization: Option<DiscretizationArg>,
-    /// Identification time T_ID in seconds. Range: 1e-3 .. 1e7 s.
-    #[arg(value_parser = crate::ranges::t_id, long = "t-id", value_name = "SECONDS", allow_negative_numbers = true)]
-    pub t_id: Option<f64>,
-    /// Test-signal intensity U0. Range: 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
-    pub u0: Option<f64>,
-    /// Measurement-noise intensity R0. Range: 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY", allow_negative_numbers = true)]
-    pub r0: Option<f64>,
-    /// Truth process-noise intensity W0. Range: 0 or 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", allow_negative_numbers = true)]
-    pub w0: Option<f64>,
+    /// Duration (for the predicted errors) and intensities.
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
     /// Outputs.
     #[command(flatten)]
     pub out: VerbOut,

@@ -721,6 +721,29 @@ pub(crate) fn window(sets: &[&[c64]], r_max: f64) -> ((f64, f64), (f64, f64)) {
     ((x0 - pad, x1 + pad.max(0.02 * span)), (-1.05 * y1, 1.05 * y1))
 }
 
+/// The s-plane panel of the pole–zero maps: Re s and Im s in rad/s at equal scales,
+/// point sets only, in the window `(Re range, Im range)`.
+pub(crate) fn s_plane_panel(
+    title: &str,
+    sets: Vec<PointSet>,
+    window: ((f64, f64), (f64, f64)),
+    animation: Option<crate::plot::Animation>,
+) -> PlanePanel {
+    let (x, y) = s_axes();
+    PlanePanel {
+        name: "splane".into(),
+        title: title.into(),
+        x,
+        y,
+        equal_aspect: true,
+        window_hint: Some(window),
+        curves: vec![],
+        sets,
+        marks: vec![],
+        animation,
+    }
+}
+
 /// The s-plane quantities.
 pub(crate) fn s_axes() -> (Quantity, Quantity) {
     (
@@ -923,19 +946,7 @@ pub fn pz_map(reproduces: &str, a: &Advanced, view: PzView) -> Result<FigureStud
         short(yr.0, 3),
         short(yr.1, 3)
     ));
-    let (xq, yq) = s_axes();
-    let panel = PlanePanel {
-        name: "splane".into(),
-        title: caption.into(),
-        x: xq,
-        y: yq,
-        equal_aspect: true,
-        window_hint: Some((xr, yr)),
-        curves: vec![],
-        sets,
-        marks: vec![],
-        animation,
-    };
+    let panel = s_plane_panel(caption, sets, (xr, yr), animation);
     Ok(FigureStudy {
         caption: caption.into(),
         about_md: about,

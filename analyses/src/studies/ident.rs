@@ -845,14 +845,11 @@ pub fn fig_6_3(lm: &SourcedModel, setup: &NoiseSetup, n: usize) -> Result<Figure
     })
 }
 
-/// The per-mode relative 1σ errors (Table 5-4 kind) as bars: one panel per parameter kind,
-/// measurement noise R, process noise W and total T per mode.
-pub fn error_chart(lm: &SourcedModel, setup: &NoiseSetup, comparison: Value) -> Result<FigureStudy<Value>, IdentError> {
-    let model = &lm.model;
-    let mut acc = approximate_errors(model, setup)?;
-    let structure = Structure::of(model);
-    acc.sort_by(|a, b| a.omega_rad_per_s.total_cmp(&b.omega_rad_per_s));
-    type Group = (&'static str, &'static str, fn(ParamKind) -> bool);
+/// A parameter group of the error charts: CSV stem, label, which parameters it holds.
+type Group = (&'static str, &'static str, fn(ParamKind) -> bool);
+
+/// The groups the error charts plot: ω², 2ζω, b and (non-ILAS models) c.
+fn param_groups(structure: Structure) -> Vec<Group> {
     let groups: Vec<Group> = vec![
         ("w2", "ω²", |k| k == ParamKind::Omega2),
         ("2zw", "2ζω", |k| k == ParamKind::TwoZetaOmega),
@@ -861,10 +858,20 @@ pub fn error_chart(lm: &SourcedModel, setup: &NoiseSetup, comparison: Value) -> 
         }),
         ("c", "c (largest element)", |k| matches!(k, ParamKind::C(_))),
     ];
-    let groups: Vec<_> = groups
+    groups
         .into_iter()
         .filter(|g| structure == Structure::NonIlas || g.0 != "c")
-        .collect();
+        .collect()
+}
+
+/// The per-mode relative 1σ errors (Table 5-4 kind) as bars: one panel per parameter kind,
+/// measurement noise R, process noise W and total T per mode.
+pub fn error_chart(lm: &SourcedModel, setup: &NoiseSetup, comparison: Value) -> Result<FigureStudy<Value>, IdentError> {
+    let model = &lm.model;
+    let mut acc = approximate_errors(model, setup)?;
+    let structure = Structure::of(model);
+    acc.sort_by(|a, b| a.omega_rad_per_s.total_cmp(&b.omega_rad_per_s));
+    let groups = param_groups(structure);
     let sources = [Source::R, Source::W, Source::T];
     let mut panels = Vec::new();
     let mut max_rel = 0.0f64;
@@ -976,19 +983,7 @@ pub fn exact_error_chart(lm: &SourcedModel, setup: &NoiseSetup) -> Result<Figure
     let (exact, info) = tables::exact_mode_errors_with_info(model, setup)?;
     let mut approx = approximate_errors(model, setup)?;
     approx.sort_by(|a, b| a.omega_rad_per_s.total_cmp(&b.omega_rad_per_s));
-    type Group = (&'static str, &'static str, fn(ParamKind) -> bool);
-    let groups: Vec<Group> = vec![
-        ("w2", "ω²", |k| k == ParamKind::Omega2),
-        ("2zw", "2ζω", |k| k == ParamKind::TwoZetaOmega),
-        ("b", "b (largest element)", |k| {
-            matches!(k, ParamKind::B(_) | ParamKind::Cb)
-        }),
-        ("c", "c (largest element)", |k| matches!(k, ParamKind::C(_))),
-    ];
-    let groups: Vec<_> = groups
-        .into_iter()
-        .filter(|g| structure == Structure::NonIlas || g.0 != "c")
-        .collect();
+    let groups = param_groups(structure);
     let mut panels = Vec::new();
     let mut rows = Vec::new();
     let mut worst_ratio = (1.0f64, 0u32, "");

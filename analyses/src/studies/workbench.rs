@@ -4,7 +4,7 @@
 //! cases-era) are presets of the Section 6 and CASES studies; these take any model and any
 //! record.
 
-use super::control::{s_axes, set, window};
+use super::control::{s_plane_panel, set, window};
 use super::{FigureStudy, SourcedModel};
 use crate::cases::CasesError;
 use crate::cases::era::{EraOptions, EraResult, era};
@@ -166,7 +166,6 @@ pub fn pz_map(sm: &SourcedModel, controller: Option<NamedController<'_>>) -> Res
         short(yr.0, 3),
         short(yr.1, 3)
     ));
-    let (xq, yq) = s_axes();
     let caption = if record.get("controller").is_some() {
         "Poles and Zeros of the Plant, the Controller and the Closed Loop"
     } else {
@@ -176,18 +175,7 @@ pub fn pz_map(sm: &SourcedModel, controller: Option<NamedController<'_>>) -> Res
         caption: caption.into(),
         about_md: text,
         record,
-        figure: FigureData::single(Part::Plane(PlanePanel {
-            name: "splane".into(),
-            title: caption.into(),
-            x: xq,
-            y: yq,
-            equal_aspect: true,
-            window_hint: Some((xr, yr)),
-            curves: vec![],
-            sets,
-            marks: vec![],
-            animation: None,
-        })),
+        figure: FigureData::single(Part::Plane(s_plane_panel(caption, sets, (xr, yr), None))),
     })
 }
 

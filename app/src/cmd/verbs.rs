@@ -336,10 +336,10 @@ pub fn identifiability(a: IdentifiabilityArgs, out: &mut dyn Write) -> anyhow::R
     let sm = load_spec(&a.model)?;
     let n = &a.noise;
     let options = AnalysisOptions {
-        t_id: n.t_id,
-        u0: n.u0,
-        r0: n.r0,
-        w0: n.w0,
+        t_id: n.experiment.t_id,
+        u0: n.experiment.u0,
+        r0: n.experiment.r0,
+        w0: n.experiment.w0,
         test_signal: n.test_signal,
         output: n.output,
         ..AnalysisOptions::default()
@@ -379,10 +379,10 @@ pub fn likelihood(a: LikelihoodArgs, out: &mut dyn Write) -> anyhow::Result<()> 
         sample_rate_hz: a.sample_rate_hz,
         w0_filter: a.w0_filter,
         discretization: a.discretization,
-        t_id: a.t_id,
-        u0: a.u0,
-        r0: a.r0,
-        w0: a.w0,
+        t_id: a.experiment.t_id,
+        u0: a.experiment.u0,
+        r0: a.experiment.r0,
+        w0: a.experiment.w0,
         ..AnalysisOptions::default()
     };
     let ctx = ctx_with(sm, options);
