@@ -105,3 +105,10 @@ pub fn model(id: &str) -> Option<Asset> {
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`), embedded so
 /// that PNG figures render identically on machines without system fonts.
 pub const FONT_SANS: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+
+/// Printed values of seed 001 (OCM) Tables 1–4 with their OCR resolutions.
+pub const OCM_PRINTED: Asset = Asset {
+    id: "ocm",
+    path: "assets/printed/ocm.toml",
+    text: include_str!("printed/ocm.toml"),
+};

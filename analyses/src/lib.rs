@@ -30,6 +30,7 @@ pub mod likelihood;
 pub mod linalg;
 pub mod lti;
 pub mod model;
+pub mod ocm;
 pub mod plot;
 pub mod printed;
 pub mod random;

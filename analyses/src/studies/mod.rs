@@ -11,6 +11,7 @@ pub mod cases;
 pub mod control;
 pub mod ident;
 pub mod likelihood;
+pub mod ocm;
 pub mod sigma;
 pub mod workbench;
 

@@ -8,6 +8,7 @@ pub mod cases;
 pub mod control;
 pub mod ident;
 pub mod likelihood;
+pub mod ocm;
 pub mod sigma;
 pub mod table_3_2;
 
@@ -142,6 +143,8 @@ pub enum Preset {
     Likelihood(likelihood::LikelihoodPreset),
     /// The CASES workflow.
     Cases(cases::CasesPreset),
+    /// The optimal-control model of the human operator (seed 001).
+    Ocm(ocm::OcmPreset),
 }
 
 /// One catalogue entry.
@@ -186,7 +189,7 @@ impl Preset {
     /// The options the preset uses (including [`Opt::Model`] when it takes a model).
     pub fn accepts(&self) -> Vec<Opt> {
         match self {
-            Preset::NotPossible | Preset::Table32 => Vec::new(),
+            Preset::NotPossible | Preset::Table32 | Preset::Ocm(_) => Vec::new(),
             Preset::Sigma(_) | Preset::Bode(_) => vec![Opt::Model],
             Preset::Control(p) => control::accepts(p),
             Preset::Ident(p) => ident::accepts(p),
@@ -204,6 +207,7 @@ impl Preset {
             ),
             Preset::Ident(p) => ident::model_use(p),
             Preset::Cases(p) => cases::model_use(p),
+            Preset::Ocm(_) => ModelUse::None(ocm::NO_MODEL),
             Preset::Sigma(_) | Preset::Bode(_) | Preset::Control(_) | Preset::Likelihood(_) => ModelUse::Modal,
         }
     }
@@ -268,6 +272,7 @@ impl Preset {
             Preset::Ident(p) => ident::run(e, p, ctx),
             Preset::Likelihood(p) => likelihood::run(e, p, ctx),
             Preset::Cases(p) => cases::run(e, p, ctx),
+            Preset::Ocm(p) => ocm::run(e, p, ctx),
         }
     }
 }
@@ -281,6 +286,7 @@ pub fn entries() -> Vec<Entry> {
     v.extend(likelihood::entries());
     v.extend(control::entries());
     v.extend(cases::entries());
+    v.extend(ocm::entries());
     v.extend(not_possible());
     v
 }
