@@ -387,6 +387,9 @@ pub struct SurfacePlot {
     pub shown: Option<(Quantity, Vec<Vec<f64>>)>,
     /// Marked points (truth, minima).
     pub points: Vec<SurfacePoint>,
+    /// Only the heat map (no 3-D surface): a matrix of values, e.g. a covariance, its cells
+    /// labelled by `points`.
+    pub heat_only: bool,
 }
 
 /// Bars per category (e.g. relative errors per mode), grouped by series.

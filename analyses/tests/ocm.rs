@@ -8,7 +8,10 @@ use acoss_analyses::ocm::freq::{covariance_from_spectra, describing_function};
 use acoss_analyses::ocm::ident::{Match, ParamId, Problem, all_params, exact_statistics, infer_gain};
 use acoss_analyses::ocm::model::{Conventions, OcmError, Params, solve, stationarity_identities};
 use acoss_analyses::ocm::tasks::{Plant, command_variances, input_frequencies, pursuit};
-use acoss_analyses::studies::ocm::{OcmPrinted, Which, default_experiment, free_params, infer_k, printed_params};
+use acoss_analyses::studies::ocm::{
+    EXTRA_STARTS, OcmPrinted, Which, chi2_quantile, default_experiment, free_params, identify_monte_carlo, infer_k,
+    printed_params,
+};
 
 /// Table 1 frequency match (K/s; τ_n of the time match) and Table 2 frequency match (K/s²).
 fn printed_freq(plant: Plant) -> Params {
@@ -314,12 +317,13 @@ fn parameters_outside_their_domain_are_refused_by_name() {
 }
 
 #[test]
-fn seeded_experiment_round_trip_is_within_the_predicted_spread() {
-    // Acceptance: the seeded experiment (20 runs of 100 s, Δt = 0.5 ms) at known parameters,
-    // identified by M_T + M_F from 25 % off: every parameter within 4 Gauss–Newton σ of the
-    // truth (8 parameters whose σ is itself estimated from 20 runs: the normalised errors
-    // are t-like, and 4 keeps a false failure below 1e-3 per parameter), and the cost at the
-    // estimate consistent with the noise (M near 1; < 3 allows for the σ estimates).
+fn seeded_experiment_round_trip_contains_the_truth() {
+    // The seeded experiment (20 runs of 100 s, Δt = 0.5 ms) at known parameters, identified
+    // by M_T + M_F with multi-start. What the data support is the likelihood-ratio region:
+    // the truth's χ² exceeds the best fit's by less than χ²_8(0.999) = 26.1 (a false failure
+    // once in a thousand seeds). The Gauss–Newton σ is *not* asserted to cover the truth:
+    // the Monte Carlo (`ocm-identify-monte-carlo`, and the test below) shows it understates
+    // the spread by 2–3× along a valley of near-equal cost.
     let plant = Plant::Integrator;
     let task = pursuit(plant, 1.0);
     let conv = Conventions::default();
@@ -335,7 +339,7 @@ fn seeded_experiment_round_trip_is_within_the_predicted_spread() {
     for (k, id) in free.iter().enumerate() {
         id.set(&mut start, id.get(&truth) * if k % 2 == 0 { 1.25 } else { 0.75 });
     }
-    let fit = Problem {
+    let pr = Problem {
         task: &task,
         conv: &conv,
         base: start,
@@ -343,21 +347,47 @@ fn seeded_experiment_round_trip_is_within_the_predicted_spread() {
         cov: Some(&ex.cov),
         freq: Some(&ex.freq),
         what: Match::Both,
+    };
+    let mf = pr.fit_multistart(EXTRA_STARTS, 1).unwrap();
+    assert_eq!(mf.best.rank, 8);
+    assert!(mf.minima.windows(2).all(|w| w[0].chi2 <= w[1].chi2));
+    let n = mf.best.n_residuals as f64;
+    let chi2_truth: f64 = pr.residuals(&pr.values(&truth)).unwrap().iter().map(|e| e * e).sum();
+    assert!(
+        chi2_truth - mf.minima[0].chi2 < chi2_quantile(8, 3.09),
+        "Δχ² = {}",
+        chi2_truth - mf.minima[0].chi2
+    );
+    assert!(
+        chi2_truth - mf.minima[0].chi2 >= -1e-9,
+        "the best minimum is not below the truth"
+    );
+    // The data are consistent with the model at the truth: χ² within 4 standard deviations
+    // of its expectation N.
+    assert!(
+        (chi2_truth - n).abs() < 4.0 * (2.0 * n).sqrt(),
+        "χ²(truth) = {chi2_truth}, N = {n}"
+    );
+}
+
+#[test]
+fn monte_carlo_likelihood_region_is_calibrated() {
+    // Six seeded experiments: the truth inside the best fit's 95 % likelihood-ratio region
+    // in at least 4 (binomial, p = 0.95: P(X ≤ 3) = 0.002).
+    let pr = OcmPrinted::from_toml_str(acoss_assets::OCM_PRINTED.text).unwrap();
+    let st = identify_monte_carlo(&pr, Plant::Integrator, 6).unwrap();
+    let inside = st.record["truth_inside_95"].as_u64().unwrap();
+    assert!(inside >= 4, "{inside} of 6");
+    // Every parameter's empirical spread and median Gauss–Newton σ are reported.
+    for p in st.record["parameters"].as_array().unwrap() {
+        assert!(p["sd"].as_f64().unwrap() > 0.0 && p["median_gn_sigma"].as_f64().unwrap() > 0.0);
     }
-    .fit()
-    .unwrap();
-    assert_eq!(fit.rank, 8);
-    let std = fit.std.clone().unwrap();
-    for (k, id) in free.iter().enumerate() {
-        let z = (fit.params[k] - id.get(&truth)) / std[k];
-        assert!(
-            z.abs() < 4.0,
-            "{}: {} vs {} (σ {})",
-            id.name(&task),
-            fit.params[k],
-            id.get(&truth),
-            std[k]
-        );
-    }
-    assert!(fit.cost < 3.0, "M = {}", fit.cost);
+}
+
+#[test]
+fn chi2_quantiles_are_close_to_the_tables() {
+    // Wilson–Hilferty against printed χ² tables: k = 8: 15.507 (95 %), 26.124 (99.9 %).
+    assert!((chi2_quantile(8, 1.645) - 15.507).abs() < 0.05);
+    // (Wilson–Hilferty is 0.7 % high at 99.9 % for k = 8; the docs claim 1 %.)
+    assert!((chi2_quantile(8, 3.090) - 26.124).abs() < 0.01 * 26.124);
 }

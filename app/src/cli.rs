@@ -70,6 +70,12 @@ pub enum Command {
         after_help = "Examples:\n  acoss modes examples/truss.toml --out modes-demo\n  acoss modes tests/fixtures/uff/uff55_translation_rotation.uff --out modes-demo"
     )]
     Modes(ModesArgs),
+    /// The optimal-control model of the human operator (seed 001): identify its parameters
+    /// from the statistics of your own tracking task, or simulate an experiment to identify from.
+    #[command(
+        after_help = "Example:\n  acoss ocm simulate --task examples/ocm/pursuit-k-s.toml --out ocm-data\n  acoss ocm identify --task examples/ocm/pursuit-k-s-start.toml --covariance ocm-data/covariance.csv --sigma ocm-data/sigma.csv --describing-function ocm-data/describing-function.csv --out ocm-demo"
+    )]
+    Ocm(OcmArgs),
 }
 
 /// Where a verb writes its files.
@@ -516,4 +522,75 @@ pub struct SyntheticArgs {
     /// Write to this file instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+}
+
+/// `acoss ocm`.
+#[derive(Debug, Args)]
+pub struct OcmArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: OcmCommand,
+}
+
+/// `acoss ocm` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum OcmCommand {
+    /// Identify the operator's parameters (Gauss–Newton on M_T, M_F or both) from a
+    /// measured covariance and/or describing function; writes <name>.rrd, .png, .csv,
+    /// .json and <name>-task.toml (the task file with the identified values).
+    #[command(
+        after_help = "Files:\n  --task       TOML, schema acoss-ocm-task/1 (see examples/ocm/ and the README)\n  --covariance n×n CSV in the task's state order χ = [y_c; x; u_p] (optional header of state names)\n  --sigma      n×n CSV of the standard deviations of those entries (default: 5 % of √(X_ii X_jj))\n  --describing-function  CSV omega_rad_per_s,gain,gain_sigma,phase_deg,phase_sigma_deg,remnant,remnant_sigma\n\nExample:\n  acoss ocm simulate --task examples/ocm/pursuit-k-s.toml --out ocm-data\n  acoss ocm identify --task examples/ocm/pursuit-k-s-start.toml --covariance ocm-data/covariance.csv --sigma ocm-data/sigma.csv --describing-function ocm-data/describing-function.csv --out ocm-demo"
+    )]
+    Identify(OcmIdentifyArgs),
+    /// Simulate the operator of a task file in the loop (seeded runs) and write the
+    /// statistics `ocm identify` reads: covariance.csv, sigma.csv (σ of the mean over the
+    /// runs), describing-function.csv, experiment.json.
+    #[command(
+        after_help = "Example:\n  acoss ocm simulate --task examples/ocm/pursuit-k-s.toml --runs 20 --seed 1 --out ocm-data"
+    )]
+    Simulate(OcmSimulateArgs),
+}
+
+/// `acoss ocm identify`.
+#[derive(Debug, Args)]
+pub struct OcmIdentifyArgs {
+    /// Task file (schema acoss-ocm-task/1): dynamics, observations, starting parameters and
+    /// the parameters to identify.
+    #[arg(long, value_name = "TASK.toml")]
+    pub task: PathBuf,
+    /// Measured covariance E{χχᵀ} (CSV).
+    #[arg(long, value_name = "FILE.csv")]
+    pub covariance: Option<PathBuf>,
+    /// Standard deviations of the covariance entries (CSV, same shape).
+    #[arg(long, value_name = "FILE.csv", requires = "covariance")]
+    pub sigma: Option<PathBuf>,
+    /// Measured effective describing function and remnant at the input frequencies (CSV).
+    #[arg(long = "describing-function", value_name = "FILE.csv")]
+    pub describing_function: Option<PathBuf>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// `acoss ocm simulate`.
+#[derive(Debug, Args)]
+pub struct OcmSimulateArgs {
+    /// Task file (schema acoss-ocm-task/1); its [operator] section is the simulated operator.
+    #[arg(long, value_name = "TASK.toml")]
+    pub task: PathBuf,
+    /// Number of runs (each gives a covariance and a describing function).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    pub runs: u32,
+    /// Length of each record in seconds. Range: 10 .. 10000 s.
+    #[arg(long = "record", default_value_t = 100.0, value_parser = crate::ranges::record_s, value_name = "SECONDS")]
+    pub record_s: f64,
+    /// Simulation step in seconds. Range: 1e-5 .. 0.05 s.
+    #[arg(long, default_value_t = 0.0005, value_parser = crate::ranges::sim_dt, value_name = "SECONDS")]
+    pub dt: f64,
+    /// Seed of the random generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
 }

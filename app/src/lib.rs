@@ -109,6 +109,7 @@ pub fn run(cli: cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Likelihood(a) => cmd::verbs::likelihood(a, out),
         cli::Command::Era(a) => cmd::verbs::era(a, out),
         cli::Command::Modes(a) => cmd::verbs::modes(a, out),
+        cli::Command::Ocm(a) => cmd::ocm::run(a, out),
         cli::Command::Inspect(a) => cmd::files::inspect(a, out),
         cli::Command::Verify(a) => cmd::files::verify(&a.dir, out),
     }

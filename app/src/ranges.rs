@@ -93,6 +93,16 @@ pub fn lqr_weight(s: &str) -> Result<f64, String> {
     within(s, 1e-12, 1e6, false, "")
 }
 
+/// `--record` of `acoss ocm simulate`: 10 .. 10000 s.
+pub fn record_s(s: &str) -> Result<f64, String> {
+    within(s, 10.0, 1e4, false, "s")
+}
+
+/// `--dt` of `acoss ocm simulate`: 1e-5 .. 0.05 s.
+pub fn sim_dt(s: &str) -> Result<f64, String> {
+    within(s, 1e-5, 0.05, false, "s")
+}
+
 /// `--dt` (s): 1e-9 .. 1e6.
 pub fn dt(s: &str) -> Result<f64, String> {
     within(s, 1e-9, 1e6, false, "s")

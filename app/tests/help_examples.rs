@@ -142,3 +142,42 @@ fn readme_files_from_other_tools_examples_run() {
         assert!(verbs.contains(v), "the README has no example of `acoss {v}`");
     }
 }
+
+/// The README's OCM examples run: simulate a seeded experiment, identify from it.
+#[test]
+fn readme_ocm_examples_run() {
+    let verbs = run_readme_block("## The human operator (OCM)");
+    assert!(verbs.contains("ocm"));
+}
+
+/// `acoss ocm identify --help` and `acoss ocm simulate --help` end with examples that run.
+#[test]
+fn ocm_help_examples_run() {
+    let bin = env!("CARGO_BIN_EXE_acoss");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    for sub in ["simulate", "identify"] {
+        let dir = scratch(root);
+        let help = Command::new(bin).args(["ocm", sub, "--help"]).output().unwrap();
+        assert!(help.status.success());
+        let text = String::from_utf8(help.stdout).unwrap();
+        let tail = text.split("Example").nth(1).expect("an example");
+        let lines: Vec<&str> = tail
+            .lines()
+            .map(str::trim)
+            .filter(|l| l.starts_with("acoss "))
+            .collect();
+        assert!(
+            lines.iter().any(|l| l.starts_with(&format!("acoss ocm {sub} "))),
+            "{lines:?}"
+        );
+        for line in lines {
+            let args: Vec<String> = words(line).into_iter().skip(1).collect();
+            let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
+            assert!(
+                r.status.success(),
+                "`{line}` failed: {}",
+                String::from_utf8_lossy(&r.stderr)
+            );
+        }
+    }
+}

@@ -384,13 +384,18 @@ fn structure_table(s: &acoss_analyses::plot::StructurePlot) -> DataTable {
 pub fn figure_tables(fig: &FigureData) -> (DataTable, Vec<ExtraTable>) {
     let parts = &fig.parts;
     if let Some(Part::Surface(s)) = parts.iter().find(|p| matches!(p, Part::Surface(_))) {
-        // Each further line plot goes to `<id>-<its first panel's name>.csv`.
+        // Each further line plot goes to `<id>-<its first panel's name>.csv`, each further
+        // surface (a heat map) to `<id>-<its name>.csv`.
         let extras = parts
             .iter()
             .filter_map(|p| match p {
                 Part::Lines(l) => Some(ExtraTable {
                     suffix: l.panels.first().map_or_else(|| "lines".to_string(), |p| p.name.clone()),
                     table: lines_table(l),
+                }),
+                Part::Surface(o) if !std::ptr::eq(o, s) => Some(ExtraTable {
+                    suffix: o.name.clone(),
+                    table: surface_table(o),
                 }),
                 _ => None,
             })

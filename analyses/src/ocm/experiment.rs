@@ -21,7 +21,8 @@
 //!   random phases; $Y_{p,\mathrm{eff}}(\omega_i) = \Phi_{\theta_c\delta_p}/\Phi_{\theta_c\varepsilon}$
 //!   with the cross-spectra summed over the runs (σ by the jackknife over runs), and the
 //!   remnant from the two-sided periodogram $|U_p(\omega)|^2/T$ averaged over the four
-//!   nearest bins without input.
+//!   nearest bins without input (their frequencies are recorded, and the matching cost
+//!   averages the model's remnant over the same bins).
 //! * Over the runs: the mean, and σ of the mean (standard deviation over runs / √N), which
 //!   is what the matching costs divide by.
 
@@ -132,6 +133,29 @@ struct Run {
     remnant: Vec<f64>,
 }
 
+/// The remnant bins of each input frequency: the [`REMNANT_BINS`] nearest bins of a
+/// `record_s` record that carry no input.
+pub fn remnant_bins(omegas: &[f64], record_s: f64) -> Vec<Vec<f64>> {
+    let d_om = 2.0 * std::f64::consts::PI / record_s;
+    let inputs: Vec<i64> = omegas.iter().map(|w| (w / d_om).round() as i64).collect();
+    inputs
+        .iter()
+        .map(|&k| {
+            let mut out = Vec::new();
+            let mut off = 1;
+            while out.len() < REMNANT_BINS {
+                for cand in [k - off, k + off] {
+                    if out.len() < REMNANT_BINS && cand > 0 && !inputs.contains(&cand) {
+                        out.push(cand as f64 * d_om);
+                    }
+                }
+                off += 1;
+            }
+            out
+        })
+        .collect()
+}
+
 /// Number of bins next to each input frequency (the nearest that carry no input)
 /// averaged for the remnant.
 const REMNANT_BINS: usize = 4;
@@ -163,22 +187,10 @@ fn one_run(
     let mut acc = Mat::<f64>::zeros(n, n);
     // Fourier sums at the input bins and their neighbours.
     let d_om = 2.0 * std::f64::consts::PI / st.record_s;
-    let inputs: Vec<i64> = omegas.iter().map(|w| (w / d_om).round() as i64).collect();
     let mut bins: Vec<f64> = Vec::new();
-    for &k in &inputs {
-        bins.push(k as f64 * d_om);
-        // The nearest REMNANT_BINS bins either side that carry no input.
-        let mut found = 0;
-        let mut off = 1;
-        while found < REMNANT_BINS {
-            for cand in [k - off, k + off] {
-                if found < REMNANT_BINS && cand > 0 && !inputs.contains(&cand) {
-                    bins.push(cand as f64 * d_om);
-                    found += 1;
-                }
-            }
-            off += 1;
-        }
+    for (w, rb) in omegas.iter().zip(remnant_bins(omegas, st.record_s)) {
+        bins.push((w / d_om).round() * d_om);
+        bins.extend(rb);
     }
     let nb = bins.len();
     let mut f_u = vec![c64::new(0.0, 0.0); nb];
@@ -480,6 +492,7 @@ pub fn run(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result
     let mut phase_sigma = Vec::new();
     let mut remnant = Vec::new();
     let mut remnant_sigma = Vec::new();
+    let remnant_omega = remnant_bins(omegas, st.record_s);
     for i in 0..k {
         // Y_eff = Σ_r Φ_cu / Σ_r Φ_cε over the runs (the remnant averages out of the
         // cross-spectra); σ of |Y| and arg Y by the jackknife over runs.
@@ -525,6 +538,7 @@ pub fn run(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result
             phase_sigma,
             remnant,
             remnant_sigma,
+            remnant_omega,
         },
         amplitudes: amp,
     })

@@ -17,7 +17,9 @@
 //!   the SVD of $W^{1/2}Q$; singular values below $10^{-7}\sigma_{\max}$ are not inverted
 //!   (a rank-deficient problem takes the minimum-norm step and is reported as such, never
 //!   as a plain convergence).
-//! * Step halving while $M$ does not decrease (at most 30 halvings); stop when $M$ no longer
+//! * Trial points are clamped to the parameters' domains (a parameter driven to a bound
+//!   stays there and is reported); step halving while $M$ does not decrease (at most 30
+//!   halvings); stop when $M$ no longer
 //!   improves (relative decrease < 1e-12 after halving) — "no more improvement in matching
 //!   cost" — or when every $|\Delta p_j| < 10^{-10}s'_j$ — "the required changes … are very
 //!   small" — or after 100 iterations.
@@ -37,6 +39,10 @@ pub struct ParamSpec {
     pub unit: String,
     /// Typical scale (for the perturbation step and the scaled coordinates).
     pub scale: f64,
+    /// Lower bound of the parameter's domain.
+    pub lower: f64,
+    /// Upper bound.
+    pub upper: f64,
 }
 
 /// One iteration.
@@ -79,6 +85,8 @@ pub struct Fit {
     pub sensitivity: Vec<f64>,
     /// Number of residuals $N$.
     pub n_residuals: usize,
+    /// Names of the parameters that ended on a bound of their domain.
+    pub at_bound: Vec<String>,
 }
 
 /// Settings of the search.
@@ -220,7 +228,12 @@ where
         let mut frac = 1.0;
         let mut accepted = None;
         for _ in 0..30 {
-            let trial: Vec<f64> = p.iter().zip(&dp).map(|(a, d)| a + frac * d).collect();
+            let trial: Vec<f64> = p
+                .iter()
+                .zip(&dp)
+                .zip(specs)
+                .map(|((a, d), sp)| (a + frac * d).clamp(sp.lower, sp.upper))
+                .collect();
             if let Ok(et) = f(&trial) {
                 let mt = cost(&et);
                 if mt.is_finite() && mt < m {
@@ -282,7 +295,14 @@ where
             p.len()
         );
     }
+    let at_bound: Vec<String> = p
+        .iter()
+        .zip(specs)
+        .filter(|(v, sp)| **v <= sp.lower || **v >= sp.upper)
+        .map(|(v, sp)| format!("{} = {v} {}", sp.name, sp.unit))
+        .collect();
     Ok(Fit {
+        at_bound,
         specs: specs.to_vec(),
         params: p,
         cost: m,

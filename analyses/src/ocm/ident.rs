@@ -68,6 +68,16 @@ impl ParamId {
             ParamId::ObsNoise(_) | ParamId::MotorNoise(_) => "dB",
         }
     }
+    /// The domain [`super::model::check_params`] accepts.
+    pub fn bounds(self) -> (f64, f64) {
+        match self {
+            ParamId::Tau => (0.0, 5.0),
+            ParamId::TauN(_) => (1e-3, 10.0),
+            ParamId::Q(_) => (0.0, 1e12),
+            ParamId::ObsNoise(_) | ParamId::MotorNoise(_) => (-80.0, 20.0),
+        }
+    }
+
     /// Typical scale for perturbation steps.
     pub fn scale(self) -> f64 {
         match self {
@@ -90,6 +100,30 @@ pub fn all_params(task: &Task, p: &Params) -> Vec<ParamId> {
     v.extend((0..task.n_y()).map(ParamId::ObsNoise));
     v.extend((0..task.m()).map(ParamId::TauN));
     v
+}
+
+/// One minimum found by [`Problem::fit_multistart`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Minimum {
+    /// $M$.
+    pub cost: f64,
+    /// $NM$ (a χ² when the residuals are independent and their σ right).
+    pub chi2: f64,
+    /// The free parameters there.
+    pub params: Vec<f64>,
+    /// Parameters on a bound of their domain.
+    pub at_bound: Vec<String>,
+}
+
+/// The result of a multi-start search.
+#[derive(Debug, Clone, Serialize)]
+pub struct MultiFit {
+    /// The lowest minimum's search.
+    pub best: Fit,
+    /// Every distinct minimum, the lowest first.
+    pub minima: Vec<Minimum>,
+    /// Number of starts.
+    pub starts: usize,
 }
 
 /// A measured covariance with the standard deviation of each entry.
@@ -118,6 +152,11 @@ pub struct FrequencyData {
     pub remnant: Vec<f64>,
     /// σ of $R_i$.
     pub remnant_sigma: Vec<f64>,
+    /// The frequencies (rad/s) whose periodogram was averaged for $R_i$ (empty: $R_i$ is
+    /// the remnant at ω_i). The model's $\hat R_i$ is averaged over the same frequencies,
+    /// so a sloped spectrum is compared like with like.
+    #[serde(default)]
+    pub remnant_omega: Vec<Vec<f64>>,
 }
 
 /// Which data a search matches.
@@ -192,10 +231,15 @@ impl Problem<'_> {
     pub fn specs(&self) -> Vec<ParamSpec> {
         self.free
             .iter()
-            .map(|id| ParamSpec {
-                name: id.name(self.task),
-                unit: id.unit().into(),
-                scale: id.scale(),
+            .map(|id| {
+                let (lower, upper) = id.bounds();
+                ParamSpec {
+                    name: id.name(self.task),
+                    unit: id.unit().into(),
+                    scale: id.scale(),
+                    lower,
+                    upper,
+                }
             })
             .collect()
     }
@@ -223,7 +267,17 @@ impl Problem<'_> {
             for (k, d) in df.iter().enumerate() {
                 e.push((f.gain[k] - d.gain()) / f.gain_sigma[k]);
                 e.push(wrap_deg(f.phase_deg[k] - d.phase_deg()) / f.phase_sigma[k]);
-                e.push((f.remnant[k] - d.remnant) / f.remnant_sigma[k]);
+                let model_r = match f.remnant_omega.get(k) {
+                    Some(ws) if !ws.is_empty() => {
+                        describing_function(self.task, &sol, ws)
+                            .iter()
+                            .map(|p| p.remnant)
+                            .sum::<f64>()
+                            / ws.len() as f64
+                    }
+                    _ => d.remnant,
+                };
+                e.push((f.remnant[k] - model_r) / f.remnant_sigma[k]);
             }
         }
         Ok(e)
@@ -233,6 +287,84 @@ impl Problem<'_> {
     pub fn fit(&self) -> Result<Fit, OcmError> {
         let f = |v: &[f64]| self.residuals(v);
         fit(&f, &self.values(&self.base), &self.specs(), Settings::default())
+    }
+
+    /// Gauss–Newton from the base values and from `extra` seeded random starts around
+    /// them (delays and weights × e^{U(−0.4, 0.4)}, noise ratios ± U(0, 5) dB, clamped to
+    /// their domains); returns every distinct minimum, the lowest first. A problem with
+    /// more than one minimum of nearly equal cost is one whose Gauss–Newton σ does not
+    /// describe the uncertainty; the records say so.
+    pub fn fit_multistart(&self, extra: usize, seed: u64) -> Result<MultiFit, OcmError> {
+        use rand::{RngExt, SeedableRng};
+        use rayon::prelude::*;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let v0 = self.values(&self.base);
+        let mut starts = vec![v0.clone()];
+        for _ in 0..extra {
+            let v: Vec<f64> = self
+                .free
+                .iter()
+                .zip(&v0)
+                .map(|(id, x)| {
+                    let u: f64 = rng.random::<f64>() * 2.0 - 1.0;
+                    let (lo, hi) = id.bounds();
+                    let y = match id {
+                        ParamId::ObsNoise(_) | ParamId::MotorNoise(_) => x + 5.0 * u,
+                        _ => x * (0.4 * u).exp(),
+                    };
+                    y.clamp(lo, hi)
+                })
+                .collect();
+            starts.push(v);
+        }
+        let fits: Vec<Result<Fit, OcmError>> = starts
+            .par_iter()
+            .map(|v| {
+                let p = Problem {
+                    base: self.params(v),
+                    ..self.clone()
+                };
+                p.fit()
+            })
+            .collect();
+        let mut ok: Vec<Fit> = Vec::new();
+        let mut first_err = None;
+        for f in fits {
+            match f {
+                Ok(f) => ok.push(f),
+                Err(e) => {
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        if ok.is_empty() {
+            return Err(first_err.expect("at least one start"));
+        }
+        ok.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        let mut minima: Vec<Minimum> = Vec::new();
+        for f in &ok {
+            let same = minima.iter().any(|m| {
+                m.params
+                    .iter()
+                    .zip(&f.params)
+                    .zip(&self.free)
+                    .all(|((a, b), id)| (a - b).abs() <= 0.01 * a.abs().max(id.scale()))
+            });
+            if !same {
+                minima.push(Minimum {
+                    cost: f.cost,
+                    chi2: f.cost * f.n_residuals as f64,
+                    params: f.params.clone(),
+                    at_bound: f.at_bound.clone(),
+                });
+            }
+        }
+        let best = ok.swap_remove(0);
+        Ok(MultiFit {
+            best,
+            minima,
+            starts: starts.len(),
+        })
     }
 
     /// Singular values and rank of the scaled Jacobian at the base values.
@@ -290,6 +422,7 @@ pub fn exact_statistics(
             phase_sigma: vec![rel.2; omegas.len()],
             remnant: df.iter().map(|d| d.remnant).collect(),
             remnant_sigma: df.iter().map(|d| rel.3 * d.remnant).collect(),
+            remnant_omega: Vec::new(),
         },
     ))
 }

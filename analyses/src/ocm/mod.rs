@@ -9,10 +9,12 @@
 //! * [`tasks`] — the pursuit tasks with $K/s$ and $K/s^2$.
 //! * [`gauss_newton`] — the matching costs $M_T$, $M_F$, the Gauss–Newton search and the
 //!   sensitivities $\Delta M_i$ of the paper, with the Jacobian's rank.
+//! * [`file`] — the user's task (TOML, schema `acoss-ocm-task/1`) and statistics (CSV).
 //! * [`experiment`] — a seeded simulation of the operator in the loop and the statistics
 //!   measured from it.
 
 pub mod experiment;
+pub mod file;
 pub mod freq;
 pub mod gauss_newton;
 pub mod ident;

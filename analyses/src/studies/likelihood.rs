@@ -481,6 +481,7 @@ pub fn likelihood_surface(
             z,
         )),
         points,
+        heat_only: false,
     };
     let mut parts = vec![Part::Surface(surface_plot)];
     parts.extend(parts_after.into_iter().map(Part::Lines));

@@ -7,12 +7,12 @@ use crate::fmt::short;
 use crate::ocm::experiment::{self, Measured};
 use crate::ocm::freq::describing_function;
 use crate::ocm::gauss_newton::Fit;
-use crate::ocm::ident::{CovarianceData, Match, ParamId, Problem, all_params, infer_gain};
+use crate::ocm::ident::{CovarianceData, Match, MultiFit, ParamId, Problem, all_params, infer_gain};
 use crate::ocm::model::{Conventions, OcmError, Params, RateWeight, solve, stationarity_identities};
 use crate::ocm::tasks::{Plant, command_variances, input_frequencies, pursuit};
 use crate::plot::{
     BarPanel, BarPlot, BarSeries, Curve, Dash, FigureData, Glyph, LinePanel, LinePlot, Part, PlaneCurve, PlanePanel,
-    PlanePoint, PointSet, Quantity, Scale, Timeline, Tone,
+    PlanePoint, PointSet, Quantity, Scale, SurfacePlot, SurfacePoint, Timeline, Tone,
 };
 use faer::Mat;
 use serde::Deserialize;
@@ -439,11 +439,16 @@ pub fn table_params(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<T
     let sim_worst = sim_ids.iter().map(|r| r.2.abs()).fold(0.0, f64::max);
     if fit_sim.cost > 4.0 {
         notes.push_str(&format!(
-            "- The fit does not reach the printed simulation matrix (M = {} ≫ 1): that matrix violates the stationarity identities every stationary covariance obeys (largest residual {} at K = {}, rms {} at its own best K), so no operator model can match it within the experiment's σ; the searched parameters run to the edge of their domain.\n",
+            "- The fit does not reach the printed simulation matrix (M = {} ≫ 1): that matrix violates the stationarity identities every stationary covariance obeys (largest residual {} at K = {}, rms {} at its own best K), so no operator model can match it within the experiment's σ.{}\n",
             short(fit_sim.cost, 3),
             short(sim_worst, 3),
             K_PRINTED,
-            short(sim_rms, 3)
+            short(sim_rms, 3),
+            if fit_sim.at_bound.is_empty() {
+                String::new()
+            } else {
+                format!(" On a bound of its domain: {}.", fit_sim.at_bound.join(", "))
+            }
         ));
     }
     notes.push_str(&format!(
@@ -524,8 +529,8 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Tabl
         "acoss_fit_to_printed_time_match",
         "ocr",
     ];
-    let names: Vec<String> = t
-        .states
+    let names: Vec<String> = task
+        .state_names
         .iter()
         .map(|s| s.split(" (").next().unwrap_or(s).to_string())
         .collect();
@@ -592,7 +597,7 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Tabl
     notes.push_str(" K = 1 is used: the two matched matrices give it to about 3 %.\n");
     let (cv, cdv) = command_variances(3.0, 2.25, 13.5);
     notes.push_str(&format!(
-        "- The command filter gives Var θ_c = {} and Var θ̇_c = {} in closed form, the printed 1.0 and 2.25 (the paper's consistency check).\n",
+        "- The command filter gives Var θ_c = {} and Var dθ_c/dt = {} in closed form, the printed 1.0 and 2.25 (the paper's consistency check).\n",
         cv, cdv
     ));
     notes.push_str(&format!(
@@ -607,11 +612,28 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Tabl
             short(id.get(&p_time), 3)
         ));
     }
-    notes.push_str(&format!(
-        "M = {} ({}). The fitted τ_n and noise ratios say how far the paper's unstated conventions are from the default ones.\n",
-        short(fit.cost, 3),
-        fit.stop
-    ));
+    notes.push_str(&format!("M = {} ({}).", short(fit.cost, 3), fit.stop));
+    if !fit.at_bound.is_empty() {
+        notes.push_str(&format!(" On a bound of its domain: {}.", fit.at_bound.join(", ")));
+    }
+    let mut implied = Vec::new();
+    for (id, v) in subset.iter().zip(&fit.params) {
+        if matches!(id, ParamId::Tau | ParamId::TauN(_)) {
+            implied.push(format!(
+                "{} of {} s instead of the printed {} s",
+                id.name(&task),
+                short(*v, 3),
+                short(id.get(&p_time), 3)
+            ));
+        }
+    }
+    if !implied.is_empty() {
+        notes.push_str(&format!(
+            " In the default formulation the printed matrix needs {}: the printed parameters and the printed matrices are not consistent with each other under it, so the paper's unstated choices (the noise and cost conventions, the fixed g, K) must differ from the default ones.",
+            implied.join(" and ")
+        ));
+    }
+    notes.push('\n');
     // The options, evaluated (not tuned) at the printed time-match parameters.
     let u = task.u0();
     let mut alts = Vec::new();
@@ -951,9 +973,60 @@ fn sol_phase_at(d: &[crate::ocm::freq::DfPoint], grid: &[f64], w: f64) -> f64 {
     prev
 }
 
+/// χ² quantile by the Wilson–Hilferty approximation (within 1 % for k ≥ 3 at the tails used here).
+pub fn chi2_quantile(k: usize, z: f64) -> f64 {
+    let k = k as f64;
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+/// Extra random starts of every OCM search (besides the given start).
+pub const EXTRA_STARTS: usize = 8;
+
+/// Markdown lines for the distinct minima of a multi-start search, and whether another
+/// minimum lies inside the best one's 95 % likelihood-ratio region (Δχ² < χ²_k(0.95)).
+pub fn minima_md(task: &crate::ocm::model::Task, free: &[ParamId], mf: &MultiFit) -> (String, bool) {
+    let best = mf.minima[0].chi2;
+    let limit = chi2_quantile(free.len(), 1.645);
+    let mut s = format!(
+        "{} starts found {} distinct minima (χ² = N·M; the 95 % joint region of {} parameters is Δχ² < {}):\n",
+        mf.starts,
+        mf.minima.len(),
+        free.len(),
+        short(limit, 3)
+    );
+    let mut ambiguous = false;
+    for (i, m) in mf.minima.iter().enumerate() {
+        let d = m.chi2 - best;
+        if i > 0 && d < limit {
+            ambiguous = true;
+        }
+        s.push_str(&format!(
+            "- χ² = {} (Δ {}): {}{}\n",
+            short(m.chi2, 4),
+            short(d, 3),
+            free.iter()
+                .zip(&m.params)
+                .map(|(id, v)| format!("{} = {}", id.name(task), short(*v, 4)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if m.at_bound.is_empty() {
+                String::new()
+            } else {
+                format!(" — on a bound: {}", m.at_bound.join(", "))
+            }
+        ));
+    }
+    if ambiguous {
+        s.push_str("\nAnother minimum lies inside the best one's 95 % region: the data do not single out one operator, and the Gauss–Newton σ (a local curvature) understates the uncertainty along the valley between them.\n");
+    }
+    (s, ambiguous)
+}
+
 /// The round trip that shows the method works: a seeded experiment with known
-/// parameters (the printed frequency-match operator), identified by M_T + M_F from
-/// starts 25 % off; convergence per iteration and the sensitivities.
+/// parameters (the printed frequency-match operator), identified by M_T + M_F from a
+/// start 25 % off and [`EXTRA_STARTS`] random starts; convergence per iteration of the
+/// best, every distinct minimum, and the likelihood-ratio position of the truth.
 pub fn identify_roundtrip(pr: &OcmPrinted, plant: Plant) -> Result<FigureStudy<Value>, OcmError> {
     let task = pursuit(plant, K_PRINTED);
     let conv = Conventions::default();
@@ -975,13 +1048,216 @@ pub fn identify_roundtrip(pr: &OcmPrinted, plant: Plant) -> Result<FigureStudy<V
         freq: Some(&ex.freq),
         what: Match::Both,
     };
-    let fit = problem.fit()?;
-    let its: Vec<f64> = fit.iterations.iter().map(|i| i.iteration as f64).collect();
-    let mut cost = LinePanel::new(
-        "cost",
-        "matching cost M = M_T + M_F per iteration",
-        Quantity::new("M", "", "cost"),
+    let mf = problem.fit_multistart(EXTRA_STARTS, default_experiment().seed)?;
+    let fit = &mf.best;
+    let chi2_truth: f64 = problem.residuals(&problem.values(&truth))?.iter().map(|e| e * e).sum();
+    let chi2_best = fit.cost * fit.n_residuals as f64;
+    let lr = chi2_truth - chi2_best;
+    let limit = chi2_quantile(free.len(), 1.645);
+    let figure = fit_figure(&task, &free, fit, Some(&truth));
+    let std = fit.std.clone().unwrap_or_else(|| vec![f64::NAN; free.len()]);
+    let table: Vec<Value> = free
+        .iter()
+        .enumerate()
+        .map(|(k, id)| json!({"name": id.name(&task), "unit": id.unit(), "truth": id.get(&truth), "estimate": fit.params[k], "std": std[k], "z": (fit.params[k] - id.get(&truth)) / std[k], "sensitivity": fit.sensitivity[k]}))
+        .collect();
+    let max_z = table
+        .iter()
+        .filter_map(|t| t["z"].as_f64())
+        .map(f64::abs)
+        .fold(0.0, f64::max);
+    let (minima, ambiguous) = minima_md(&task, &free, &mf);
+    let about = format!(
+        "Identification round trip for the pursuit task with {} plant: acoss's seeded experiment with the printed frequency-match operator ({} runs of {} s; covariance from random-command runs, describing function and remnant from sum-of-sines runs) is identified by Gauss–Newton on M_T + M_F, all parameters but q_ε free (q_ε fixes the scale of the cost), from a start 25 % off and {} random starts. The best minimum: {}; χ² = {} for {} residuals, largest |estimate − truth| = {} Gauss–Newton σ. The truth has χ² = {}: Δχ² = {} against the 95 % joint limit {} ({}).\n\n{}\nThe cost and every parameter per iteration of the best search are on the `iteration` timeline.",
+        plant.label(),
+        ex.settings.runs,
+        ex.settings.record_s,
+        EXTRA_STARTS,
+        fit.stop,
+        short(chi2_best, 4),
+        fit.n_residuals,
+        short(max_z, 3),
+        short(chi2_truth, 4),
+        short(lr, 3),
+        short(limit, 3),
+        if lr < limit { "inside the region" } else { "outside" },
+        minima
     );
+    let record = json!({
+        "plant": plant.label(), "conventions": conv.describe(), "experiment": ex.settings,
+        "tau_simulated_s": ex.tau_simulated_s,
+        "parameters": table, "stop": fit.stop, "converged": fit.converged, "rank": fit.rank,
+        "singular_values": fit.singular_values, "iterations": fit.iterations.len() - 1,
+        "minima": mf.minima, "starts": mf.starts, "ambiguous": ambiguous,
+        "chi2_best": chi2_best, "chi2_truth": chi2_truth, "chi2_limit_95": limit,
+        "headline": {"max_abs_z": max_z, "chi2_truth_minus_best": lr, "chi2_limit_95": limit, "minima": mf.minima.len(), "rank": fit.rank},
+    });
+    Ok(FigureStudy {
+        caption: format!("Gauss–Newton identification round trip, {} plant", plant.label()),
+        about_md: about,
+        record,
+        figure,
+    })
+}
+
+/// Per seed of the Monte Carlo: best estimate, its Gauss–Newton σ, Δχ² of the truth,
+/// whether another minimum is inside the 95 % region, number of minima.
+type SeedResult = (Vec<f64>, Vec<f64>, f64, bool, usize);
+
+/// Monte Carlo of the identification: `seeds` experiments of the same design (seeds
+/// 1..=seeds), each identified with multi-start; the empirical mean and standard deviation
+/// of every parameter beside the truth and the median Gauss–Newton σ.
+pub fn identify_monte_carlo(pr: &OcmPrinted, plant: Plant, seeds: usize) -> Result<FigureStudy<Value>, OcmError> {
+    use rayon::prelude::*;
+    let task = pursuit(plant, K_PRINTED);
+    let conv = Conventions::default();
+    let (truth, _) = printed_params(pr, plant, Which::Frequency);
+    let sol = solve(&task, &truth, &conv)?;
+    let om = input_frequencies(100.0);
+    let free = free_params(plant, &truth);
+    let per_seed: Vec<Result<SeedResult, OcmError>> = (1..=seeds as u64)
+        .into_par_iter()
+        .map(|seed| {
+            let ex = experiment::run(
+                &task,
+                &sol,
+                &experiment::Settings {
+                    seed,
+                    ..default_experiment()
+                },
+                &om,
+            )?;
+            let problem = Problem {
+                task: &task,
+                conv: &conv,
+                base: truth.clone(),
+                free: free.clone(),
+                cov: Some(&ex.cov),
+                freq: Some(&ex.freq),
+                what: Match::Both,
+            };
+            let mf = problem.fit_multistart(EXTRA_STARTS, seed)?;
+            let chi2_truth: f64 = problem.residuals(&problem.values(&truth))?.iter().map(|e| e * e).sum();
+            let lr = chi2_truth - mf.minima[0].chi2;
+            let (_, ambiguous) = minima_md(&task, &free, &mf);
+            let std = mf.best.std.clone().unwrap_or_else(|| vec![f64::NAN; free.len()]);
+            Ok((mf.best.params.clone(), std, lr, ambiguous, mf.minima.len()))
+        })
+        .collect();
+    let mut est = Vec::new();
+    for r in per_seed {
+        est.push(r?);
+    }
+    let n = est.len() as f64;
+    let k = free.len();
+    let mean: Vec<f64> = (0..k).map(|j| est.iter().map(|e| e.0[j]).sum::<f64>() / n).collect();
+    let sd: Vec<f64> = (0..k)
+        .map(|j| (est.iter().map(|e| (e.0[j] - mean[j]).powi(2)).sum::<f64>() / (n - 1.0)).sqrt())
+        .collect();
+    let med_gn: Vec<f64> = (0..k)
+        .map(|j| {
+            let mut v: Vec<f64> = est.iter().map(|e| e.1[j]).filter(|x| x.is_finite()).collect();
+            v.sort_by(f64::total_cmp);
+            if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+        })
+        .collect();
+    let limit = chi2_quantile(k, 1.645);
+    let inside = est.iter().filter(|e| e.2 < limit).count();
+    let ambiguous = est.iter().filter(|e| e.3).count();
+    let names: Vec<String> = free.iter().map(|id| id.name(&task)).collect();
+    let ratio: Vec<f64> = (0..k).map(|j| sd[j] / med_gn[j]).collect();
+    let bias_se: Vec<f64> = (0..k)
+        .map(|j| (mean[j] - free[j].get(&truth)) / (sd[j] / n.sqrt()))
+        .collect();
+    let bars = BarPlot {
+        category: Quantity::new("parameter", "", "parameter"),
+        categories: names.clone(),
+        panels: vec![
+            BarPanel {
+                name: "spread".into(),
+                title: "empirical standard deviation over the seeds ÷ median Gauss–Newton σ".into(),
+                value: Quantity::new("sd / σ_GN", "", "sd_over_gn"),
+                scale: Scale::Log10,
+                series: vec![BarSeries {
+                    name: "sd / σ_GN".into(),
+                    csv: "sd_over_gn".into(),
+                    tone: Tone::Series(0),
+                    values: ratio.clone(),
+                }],
+                guides: vec![crate::plot::Guide {
+                    at: 1.0,
+                    label: "Gauss–Newton prediction".into(),
+                }],
+            },
+            BarPanel {
+                name: "bias".into(),
+                title: "mean − truth in Monte-Carlo standard errors".into(),
+                value: Quantity::new("(mean − truth)/(sd/√N)", "", "bias_se"),
+                scale: Scale::Linear,
+                series: vec![BarSeries {
+                    name: "bias".into(),
+                    csv: "bias_se".into(),
+                    tone: Tone::Series(1),
+                    values: bias_se.clone(),
+                }],
+                guides: Vec::new(),
+            },
+        ],
+    };
+    let table: Vec<Value> = (0..k)
+        .map(|j| json!({"name": names[j], "unit": free[j].unit(), "truth": free[j].get(&truth), "mean": mean[j], "sd": sd[j], "median_gn_sigma": med_gn[j], "sd_over_gn": ratio[j], "bias_in_se": bias_se[j]}))
+        .collect();
+    let mut lines = String::new();
+    for j in 0..k {
+        lines.push_str(&format!(
+            "- {}: truth {}, mean {} (bias {} standard errors), sd {} vs Gauss–Newton σ {} (ratio {})\n",
+            names[j],
+            short(free[j].get(&truth), 4),
+            short(mean[j], 4),
+            short(bias_se[j], 2),
+            short(sd[j], 3),
+            short(med_gn[j], 3),
+            short(ratio[j], 3)
+        ));
+    }
+    let about = format!(
+        "Monte Carlo of the OCM identification, pursuit task with {} plant: {} seeded experiments of the same design ({} runs of {} s each), each identified by M_T + M_F from the truth and {} random starts (the best minimum kept). The truth lies inside the best fit's 95 % likelihood-ratio region in {} of {} experiments; another minimum lies inside that region in {} of {}.\n\n{}\nA ratio sd/σ_GN well above 1 marks parameters whose Gauss–Newton σ — a local curvature — understates the spread: the valley of near-equal cost that joins a fast operator (small τ_n, q_dε/dt, quiet motor) to a slow one (large τ_n, q_dε/dt, noisy motor).",
+        plant.label(),
+        seeds,
+        default_experiment().runs,
+        default_experiment().record_s,
+        EXTRA_STARTS,
+        inside,
+        seeds,
+        ambiguous,
+        seeds,
+        lines
+    );
+    let record = json!({
+        "plant": plant.label(), "conventions": conv.describe(), "experiment": default_experiment(), "seeds": seeds,
+        "parameters": table, "truth_inside_95": inside, "ambiguous": ambiguous,
+        "estimates": est.iter().map(|e| json!({"params": e.0, "gn_sigma": e.1, "chi2_truth_minus_best": e.2, "ambiguous": e.3, "minima": e.4})).collect::<Vec<_>>(),
+        "headline": {"truth_inside_95": inside, "seeds": seeds, "max_sd_over_gn": ratio.iter().copied().fold(0.0, f64::max)},
+    });
+    Ok(FigureStudy {
+        caption: format!(
+            "Monte Carlo of the Gauss–Newton identification, {} plant",
+            plant.label()
+        ),
+        about_md: about,
+        record,
+        figure: FigureData {
+            parts: vec![Part::Bars(bars)],
+        },
+    })
+}
+
+/// The view of a Gauss–Newton search: the cost and every parameter per iteration (on the
+/// `iteration` timeline), the sensitivities, and the errors in σ (with a truth) or the
+/// relative σ (without).
+pub fn fit_figure(task: &crate::ocm::model::Task, free: &[ParamId], fit: &Fit, truth: Option<&Params>) -> FigureData {
+    let its: Vec<f64> = fit.iterations.iter().map(|i| i.iteration as f64).collect();
+    let mut cost = LinePanel::new("cost", "matching cost M per iteration", Quantity::new("M", "", "cost"));
     cost.y_scale = Scale::Log10;
     cost.curves.push(Curve::series(
         0,
@@ -991,14 +1267,21 @@ pub fn identify_roundtrip(pr: &OcmPrinted, plant: Plant) -> Result<FigureStudy<V
     ));
     let mut rel = LinePanel::new(
         "params",
-        "parameters relative to the truth (p / p_true)",
-        Quantity::new("p / p_true", "", "rel"),
+        if truth.is_some() {
+            "parameters relative to the truth (p / p_true)"
+        } else {
+            "parameters relative to the start (p / p_start)"
+        },
+        Quantity::new(if truth.is_some() { "p / p_true" } else { "p / p_start" }, "", "rel"),
     );
     for (k, id) in free.iter().enumerate() {
-        let tv = id.get(&truth);
+        let tv = match truth {
+            Some(t) => id.get(t),
+            None => fit.iterations[0].params[k],
+        };
         rel.curves.push(Curve::series(
             k,
-            id.name(&task),
+            id.name(task),
             format!("p{k}"),
             fit.iterations.iter().map(|i| i.params[k] / tv).collect(),
         ));
@@ -1012,90 +1295,60 @@ pub fn identify_roundtrip(pr: &OcmPrinted, plant: Plant) -> Result<FigureStudy<V
         timeline: Timeline::Sequence("iteration".into()),
     };
     let std = fit.std.clone().unwrap_or_else(|| vec![f64::NAN; free.len()]);
+    let mut panels = vec![BarPanel {
+        name: "sensitivity".into(),
+        title: "sensitivity ΔM_i for a 10 % change (others re-optimised)".into(),
+        value: Quantity::new("ΔM_i", "", "sensitivity"),
+        scale: Scale::Log10,
+        series: vec![BarSeries {
+            name: "ΔM_i".into(),
+            csv: "sensitivity".into(),
+            tone: Tone::Series(0),
+            values: fit.sensitivity.clone(),
+        }],
+        guides: Vec::new(),
+    }];
+    if let Some(truth) = truth {
+        panels.push(BarPanel {
+            name: "error".into(),
+            title: "estimate − truth in units of the Gauss–Newton σ".into(),
+            value: Quantity::new("(p̂ − p)/σ", "", "z"),
+            scale: Scale::Linear,
+            series: vec![BarSeries {
+                name: "z".into(),
+                csv: "z".into(),
+                tone: Tone::Series(1),
+                values: free
+                    .iter()
+                    .enumerate()
+                    .map(|(k, id)| (fit.params[k] - id.get(truth)) / std[k])
+                    .collect(),
+            }],
+            guides: Vec::new(),
+        });
+    } else {
+        panels.push(BarPanel {
+            name: "relative_sigma".into(),
+            title: "Gauss–Newton standard deviation relative to the estimate".into(),
+            value: Quantity::new("σ / |p̂|", "", "rel_sigma"),
+            scale: Scale::Log10,
+            series: vec![BarSeries {
+                name: "σ/|p̂|".into(),
+                csv: "rel_sigma".into(),
+                tone: Tone::Series(1),
+                values: (0..free.len()).map(|k| std[k] / fit.params[k].abs()).collect(),
+            }],
+            guides: Vec::new(),
+        });
+    }
     let bars = BarPlot {
         category: Quantity::new("parameter", "", "parameter"),
-        categories: free.iter().map(|id| id.name(&task)).collect(),
-        panels: vec![
-            BarPanel {
-                name: "sensitivity".into(),
-                title: "sensitivity ΔM_i for a 10 % change (others re-optimised)".into(),
-                value: Quantity::new("ΔM_i", "", "sensitivity"),
-                scale: Scale::Log10,
-                series: vec![BarSeries {
-                    name: "ΔM_i".into(),
-                    csv: "sensitivity".into(),
-                    tone: Tone::Series(0),
-                    values: fit.sensitivity.clone(),
-                }],
-                guides: Vec::new(),
-            },
-            BarPanel {
-                name: "error".into(),
-                title: "estimate − truth in units of the Gauss–Newton σ".into(),
-                value: Quantity::new("(p̂ − p)/σ", "", "z"),
-                scale: Scale::Linear,
-                series: vec![BarSeries {
-                    name: "z".into(),
-                    csv: "z".into(),
-                    tone: Tone::Series(1),
-                    values: free
-                        .iter()
-                        .enumerate()
-                        .map(|(k, id)| (fit.params[k] - id.get(&truth)) / std[k])
-                        .collect(),
-                }],
-                guides: Vec::new(),
-            },
-        ],
+        categories: free.iter().map(|id| id.name(task)).collect(),
+        panels,
     };
-    let table: Vec<Value> = free
-        .iter()
-        .enumerate()
-        .map(|(k, id)| json!({"name": id.name(&task), "unit": id.unit(), "truth": id.get(&truth), "estimate": fit.params[k], "std": std[k], "z": (fit.params[k] - id.get(&truth)) / std[k], "sensitivity": fit.sensitivity[k]}))
-        .collect();
-    let max_z = table
-        .iter()
-        .filter_map(|t| t["z"].as_f64())
-        .map(f64::abs)
-        .fold(0.0, f64::max);
-    let undetermined: Vec<String> = free
-        .iter()
-        .enumerate()
-        .filter(|(k, id)| std[*k] > 10.0 * id.get(&truth).abs().max(id.scale()))
-        .map(|(k, id)| format!("{} (σ = {} {})", id.name(&task), short(std[k], 3), id.unit()))
-        .collect();
-    let about = format!(
-        "Identification round trip for the pursuit task with {} plant: acoss's seeded experiment with the printed frequency-match operator ({} runs of {} s; covariance from random-command runs, describing function and remnant from sum-of-sines runs) is identified by Gauss–Newton on M_T + M_F, all parameters but q_ε free (q_ε fixes the scale of the cost), started 25 % off. Stop: {}. Largest |estimate − truth| = {} Gauss–Newton σ. {}The cost and every parameter per iteration are on the `iteration` timeline.",
-        plant.label(),
-        ex.settings.runs,
-        ex.settings.record_s,
-        fit.stop,
-        short(max_z, 3),
-        if undetermined.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "Not determined by these data (σ more than ten times the value): {}; such an estimate can drift to the edge of its domain. ",
-                undetermined.join(", ")
-            )
-        }
-    );
-    let record = json!({
-        "plant": plant.label(), "conventions": conv.describe(), "experiment": ex.settings,
-        "tau_simulated_s": ex.tau_simulated_s,
-        "parameters": table, "stop": fit.stop, "converged": fit.converged, "rank": fit.rank,
-        "singular_values": fit.singular_values, "iterations": fit.iterations.len() - 1,
-        "undetermined": undetermined,
-        "headline": {"max_abs_z": max_z, "cost": fit.cost, "rank": fit.rank},
-    });
-    Ok(FigureStudy {
-        caption: format!("Gauss–Newton identification round trip, {} plant", plant.label()),
-        about_md: about,
-        record,
-        figure: FigureData {
-            parts: vec![Part::Lines(lines), Part::Bars(bars)],
-        },
-    })
+    FigureData {
+        parts: vec![Part::Lines(lines), Part::Bars(bars)],
+    }
 }
 
 /// Which parameters the covariance, the describing function and both identify, per plant.
@@ -1142,7 +1395,7 @@ pub fn identifiability(pr: &OcmPrinted) -> Result<TableStudy<Value>, OcmError> {
     }
     let notes = "The rank of the scaled Gauss–Newton Jacobian (σ > 1e-7 σ_max) at the printed frequency-match parameters, with noise-free model statistics (σ_ij = 5 % of √(X_ii X_jj), σ_G = 5 % of G, σ_ψ = 5°, σ_R = 10 % of R). \
 Why: a stationary covariance obeys d/dt E{χ_i χ_j} = 0 for every pair of states with known dynamics (command and plant), so for K/s only 4 of the 10 entries are independent of the command statistics and of each other (E{θ δ_p} = 0, E{dθ_c/dt θ} = −K E{θ_c δ_p}, −2.25 E{θ_c θ} − 3 E{dθ_c/dt θ} + K E{dθ_c/dt δ_p} = 0), for K/s² 5 of 15. \
-The cost depends on q_ε, q_ε̇ only relative to g, and g is solved for τ_n, so with both weights free one direction is exactly null (rank 8 of 9 even with all data). \
+The cost depends on q_ε, q_dε/dt only relative to g, and g is solved for τ_n, so with both weights free one direction is exactly null (rank 8 of 9 even with all data). \
 The paper's time-domain match (Tables 1, 2: nine parameters from one covariance matrix) is therefore not identifiable in this formulation; its frequency-domain match is, once one weight is fixed.\n".to_string();
     Ok(TableStudy {
         title: "OCM identifiability — rank of the Gauss–Newton Jacobian per data set".into(),
@@ -1160,5 +1413,253 @@ The paper's time-domain match (Tables 1, 2: nine parameters from one covariance 
         rows,
         notes_md: notes,
         record: json!({"ranks": rec, "conventions": conv.describe(), "headline": {"cases": rec.len()}}),
+    })
+}
+
+/// What `acoss ocm identify` was given.
+#[derive(Debug, Clone)]
+pub struct UserData<'a> {
+    /// The parsed task file.
+    pub task: &'a crate::ocm::file::TaskFile,
+    /// Task file name.
+    pub task_source: &'a str,
+    /// Covariance (and its σ) with the file names.
+    pub cov: Option<(&'a CovarianceData, String)>,
+    /// Whether σ_ij was defaulted (no σ file).
+    pub sigma_defaulted: bool,
+    /// Describing function and remnant with the file name.
+    pub freq: Option<(&'a crate::ocm::ident::FrequencyData, String)>,
+}
+
+/// Identification of the user's task from the user's statistics: Gauss–Newton on M_T,
+/// M_F or both (whichever data are given) over the task file's free parameters, with the
+/// Jacobian's rank stated. Returns the figure study and the identified parameters.
+pub fn identify_user(d: &UserData<'_>) -> Result<(FigureStudy<Value>, Params), OcmError> {
+    let tf = d.task;
+    let what = match (&d.cov, &d.freq) {
+        (Some(_), Some(_)) => Match::Both,
+        (Some(_), None) => Match::Time,
+        (None, Some(_)) => Match::Frequency,
+        (None, None) => {
+            return Err(OcmError::Domain {
+                field: "data".into(),
+                value: "none".into(),
+                why: "give --covariance, --describing-function or both".into(),
+            });
+        }
+    };
+    let problem = Problem {
+        task: &tf.task,
+        conv: &tf.conventions,
+        base: tf.start.clone(),
+        free: tf.free.clone(),
+        cov: d.cov.as_ref().map(|c| c.0),
+        freq: d.freq.as_ref().map(|f| f.0),
+        what,
+    };
+    let mf = problem.fit_multistart(EXTRA_STARTS, 1)?;
+    let (minima, ambiguous) = minima_md(&tf.task, &tf.free, &mf);
+    let fit = &mf.best;
+    let est = problem.params(&fit.params);
+    let figure = fit_figure(&tf.task, &tf.free, fit, None);
+    let std = fit.std.clone().unwrap_or_else(|| vec![f64::NAN; tf.free.len()]);
+    let table: Vec<Value> = tf
+        .free
+        .iter()
+        .enumerate()
+        .map(|(k, id)| {
+            json!({"name": id.name(&tf.task), "key": crate::ocm::file::param_key(*id), "unit": id.unit(),
+                   "start": id.get(&tf.start), "estimate": fit.params[k],
+                   "std": if std[k].is_finite() { json!(std[k]) } else { Value::Null },
+                   "sensitivity": fit.sensitivity[k]})
+        })
+        .collect();
+    let mut lines = String::new();
+    for (k, id) in tf.free.iter().enumerate() {
+        lines.push_str(&format!(
+            "- {} = {}{} {} (start {})\n",
+            id.name(&tf.task),
+            short(fit.params[k], 5),
+            if std[k].is_finite() {
+                format!(" ± {}", short(std[k], 2))
+            } else {
+                String::new()
+            },
+            id.unit(),
+            short(id.get(&tf.start), 4)
+        ));
+    }
+    let sources: Vec<String> = d
+        .cov
+        .iter()
+        .map(|c| c.1.clone())
+        .chain(d.freq.iter().map(|f| f.1.clone()))
+        .collect();
+    let about = format!(
+        "Identification of the operator parameters of **{}** (task file `{}`, {}) from {} by Gauss–Newton on {} ({} residuals), from the task file's start and {} seeded random starts. Best minimum: Jacobian rank {} of {}{}. Stop: {}. M = {}.{}\n\n{}\n{}",
+        tf.task.name,
+        d.task_source,
+        tf.conventions.describe(),
+        sources.join(" and "),
+        what.label(),
+        fit.n_residuals,
+        EXTRA_STARTS,
+        fit.rank,
+        tf.free.len(),
+        if fit.rank < tf.free.len() {
+            " — not every listed parameter is identifiable from these data; the estimates of the unidentifiable directions are the start's minimum-norm continuation, and no σ is given"
+        } else {
+            ""
+        },
+        fit.stop,
+        short(fit.cost, 4),
+        if d.sigma_defaulted {
+            " No σ file was given: σ_ij = 5 % of √(X_ii X_jj) is assumed, so the ± values scale with that assumption."
+        } else {
+            ""
+        },
+        lines,
+        minima
+    );
+    let record = json!({
+        "minima": mf.minima, "starts": mf.starts, "ambiguous": ambiguous,
+        "task": tf.task.name, "task_file": d.task_source, "data": sources, "match": what.label(),
+        "conventions": tf.conventions.describe(), "sigma_defaulted": d.sigma_defaulted,
+        "parameters": table, "stop": fit.stop, "converged": fit.converged, "rank": fit.rank,
+        "singular_values": fit.singular_values, "cost": fit.cost, "covariance": fit.covariance,
+        "iterations": fit.iterations,
+        "headline": {"cost": fit.cost, "rank": fit.rank, "free": tf.free.len(), "converged": fit.converged},
+    });
+    Ok((
+        FigureStudy {
+            caption: format!("OCM identification of {}", tf.task.name),
+            about_md: about,
+            record,
+            figure,
+        },
+        est,
+    ))
+}
+
+/// Tables 3 / 4 as heat maps: the printed time-match matrix, the model at the printed
+/// time-match parameters, their difference and the printed simulation matrix, every cell
+/// labelled with its value (hover: the entry's name and value).
+pub fn figure_covariance(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<FigureStudy<Value>, OcmError> {
+    let task = pursuit(plant, K_PRINTED);
+    let conv = Conventions::default();
+    let t = pr.cov(plant);
+    let n = task.n();
+    let (p_time, _) = printed_params(pr, plant, Which::Time);
+    let x_model = solve(&task, &p_time, &conv)?.x;
+    let get = |name: &str| printed_matrix(t.matrix.iter().find(|m| m.name == name).expect("printed matrix"), n);
+    let x_time = get("time domain match");
+    let x_sim = get("simulation result");
+    let names: Vec<String> = task
+        .state_names
+        .iter()
+        .map(|s| s.split(" (").next().unwrap_or(s).to_string())
+        .collect();
+    // Round-off (|x| < 1e-12 of the largest variance) shown as the exact 0 it is.
+    let scale = (0..n).map(|i| x_model[(i, i)].abs()).fold(1.0, f64::max);
+    let clean = |m: Mat<f64>| {
+        Mat::from_fn(n, n, |i, j| {
+            if m[(i, j)].abs() < 1e-12 * scale {
+                0.0
+            } else {
+                m[(i, j)]
+            }
+        })
+    };
+    let x_model = clean(x_model);
+    let order = names
+        .iter()
+        .enumerate()
+        .map(|(i, s)| format!("{} {s}", i + 1))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let idx: Vec<f64> = (1..=n).map(|i| i as f64).collect();
+    let map = |name: &str, title: &str, m: &Mat<f64>, what: &str| SurfacePlot {
+        name: name.into(),
+        title: title.into(),
+        x: Quantity::new(format!("column ({order})"), "", "column"),
+        x_scale: Scale::Linear,
+        y: Quantity::new("row", "", "row"),
+        xs: idx.clone(),
+        ys: idx.clone(),
+        value: Quantity::new(what, "state units", name),
+        values: (0..n).map(|j| (0..n).map(|i| m[(i, j)]).collect()).collect(),
+        shown: None,
+        points: (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| SurfacePoint {
+                x: (j + 1) as f64,
+                y: (i + 1) as f64,
+                label: short(m[(i, j)], 2),
+                hover: format!("{what}: E{{{} {}}} = {}", names[i], names[j], short(m[(i, j)], 4)),
+                tone: Tone::Ink,
+            })
+            .collect(),
+        heat_only: true,
+    };
+    let diff = clean(&x_model - &x_time);
+    let parts = vec![
+        Part::Surface(map(
+            "printed_time",
+            "printed time-domain match",
+            &x_time,
+            "printed time match",
+        )),
+        Part::Surface(map(
+            "model",
+            "acoss at the printed time-match parameters",
+            &x_model,
+            "acoss",
+        )),
+        Part::Surface(map(
+            "difference",
+            "acoss − printed time match",
+            &diff,
+            "acoss − printed",
+        )),
+        Part::Surface(map(
+            "printed_simulation",
+            "printed simulation result",
+            &x_sim,
+            "printed simulation",
+        )),
+    ];
+    let table_no = if plant == Plant::Integrator { 3 } else { 4 };
+    let max_dev = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| diff[(i, j)].abs())
+        .fold(0.0, f64::max);
+    let about = format!(
+        "{}\n\nHeat maps of the augmented covariance E{{χχᵀ}} in the paper's state order ({order}); every cell carries its value. acoss: the default OCM ({}) at the printed Table {} time-match parameters with K = {}; the largest |acoss − printed| is {}. The entries, their OCR resolutions and the fit that does reproduce the printed matrix are in `ocm-table-{table_no}`.\n{}",
+        opening(
+            reproduces,
+            &format!(" as heat maps: the augmented covariance, {} plant.", plant.label()),
+            "Augmented covariance."
+        ),
+        conv.describe(),
+        if plant == Plant::Integrator { 1 } else { 2 },
+        K_PRINTED,
+        short(max_dev, 3),
+        differs_md(
+            reproduces,
+            "the default formulation at the printed parameters does not reproduce the printed matrices (see the table's notes)."
+        )
+    );
+    let mat_json = |m: &Mat<f64>| -> Vec<Vec<f64>> { (0..n).map(|i| (0..n).map(|j| m[(i, j)]).collect()).collect() };
+    let record = json!({
+        "plant": plant.label(), "conventions": conv.describe(), "plant_gain_k": K_PRINTED, "states": task.state_names,
+        "printed_time_match": mat_json(&x_time), "acoss_at_printed_time_params": mat_json(&x_model),
+        "printed_simulation": mat_json(&x_sim),
+        "headline": {"max_abs_deviation": max_dev},
+    });
+    Ok(FigureStudy {
+        caption: format!("Augmented covariance, printed vs acoss, {} plant", plant.label()),
+        about_md: about,
+        record,
+        figure: FigureData { parts },
     })
 }

@@ -21,6 +21,10 @@ pub enum OcmPreset {
     Identifiability,
     /// Round trip on the seeded experiment.
     RoundTrip(Plant),
+    /// Monte Carlo of the round trip over seeds.
+    MonteCarlo(Plant, usize),
+    /// Table 3 / 4 as heat maps.
+    CovarianceMaps(Plant),
 }
 
 /// Why `--model` does not apply.
@@ -42,7 +46,7 @@ pub fn entries() -> Vec<Entry> {
             "OCM seed 001 Table 1 (matching results, K/s)",
             Kind::Table,
             Status::Approximated,
-            "the identified values come from unpublished experiment data: printed values listed beside acoss's sensitivities at them and a Gauss-Newton fit to the printed simulation covariance (identifiable subset only: M_T has rank 4)",
+            "the identified values come from unpublished data, so they are listed, not recomputed; beside them acoss's sensitivities at the printed values (M_T has rank 4 of 8: four are exactly zero, unlike the printed ones) and a fit to the printed simulation covariance, which does not reach it (M = 840: the printed matrix violates the stationarity identities)",
             OcmPreset::Params(Plant::Integrator),
         ),
         e(
@@ -50,7 +54,7 @@ pub fn entries() -> Vec<Entry> {
             "OCM seed 001 Table 2 (matching results, K/s²)",
             Kind::Table,
             Status::Approximated,
-            "as Table 1 (M_T has rank 5 for K/s²)",
+            "as Table 1; M_T has rank 5 of 8, the fit to the printed simulation covariance reaches M = 5100 (identities violated)",
             OcmPreset::Params(Plant::DoubleIntegrator),
         ),
         e(
@@ -58,7 +62,7 @@ pub fn entries() -> Vec<Entry> {
             "OCM seed 001 Table 3 (augmented covariance, K/s)",
             Kind::Table,
             Status::Approximated,
-            "K = 1 inferred from the printed matrices; the default OCM at the printed parameters does not reproduce the printed matrices (δ_p variance 1.2 vs 3.5-4.0); the parameters that do are fitted and shown",
+            "K = 1 inferred from the printed matrices (to 2 %); the default OCM at the printed parameters does not reproduce them (Var δ_p 1.2 vs 3.5-4.0, E{θ_c θ} 0.58 vs 0.77-0.79, largest deviation 2.7); a fit reproduces the time-match matrix (M = 0.002) but needs τ = 0.011 s and τ_n = 0.051 s (printed 0.14, 0.09)",
             OcmPreset::Covariance(Plant::Integrator),
         ),
         e(
@@ -66,8 +70,24 @@ pub fn entries() -> Vec<Entry> {
             "OCM seed 001 Table 4 (augmented covariance, K/s²)",
             Kind::Table,
             Status::Approximated,
-            "as Table 3",
+            "K = 1 inferred (to 2 %); at the printed parameters Var δ_p 4.2-4.9 vs 35-41 (largest deviation 37; with g = 1 instead of solved: 31); the fit to the time-match matrix needs τ_n = 0.10 s (printed 0.20) and reaches M = 1.4",
             OcmPreset::Covariance(Plant::DoubleIntegrator),
+        ),
+        e(
+            "ocm-table-3-map",
+            "OCM seed 001 Table 3 as heat maps (new view)",
+            Kind::Figure,
+            Status::Approximated,
+            "printed time match, acoss at the printed parameters, their difference and the printed simulation matrix, values in every cell",
+            OcmPreset::CovarianceMaps(Plant::Integrator),
+        ),
+        e(
+            "ocm-table-4-map",
+            "OCM seed 001 Table 4 as heat maps (new view)",
+            Kind::Figure,
+            Status::Approximated,
+            "as ocm-table-3-map",
+            OcmPreset::CovarianceMaps(Plant::DoubleIntegrator),
         ),
         e(
             "ocm-fig-5",
@@ -109,12 +129,20 @@ pub fn entries() -> Vec<Entry> {
             "computed: as for K/s",
             OcmPreset::RoundTrip(Plant::DoubleIntegrator),
         ),
+        e(
+            "ocm-identify-monte-carlo",
+            "OCM seed 001 parameter search (Monte Carlo of the identification, K/s)",
+            Kind::Figure,
+            Status::Reproduced,
+            "computed: 12 seeded experiments identified; empirical spread vs the Gauss-Newton σ",
+            OcmPreset::MonteCarlo(Plant::Integrator, 12),
+        ),
         Entry {
             id: "ocm-table-5",
             reproduces: "OCM seed 001 Table 5 (multi-axis air-to-air tracking)",
             kind: Kind::Table,
             status: Status::NotPossible,
-            note: "the paper gives the target model (φ̇_T = -φ_T/13 + w, 5.25 deg rms), the 8 observations, the 3 controls and T_n, but not the attacker's linearised 4 g turn dynamics (the A, B of the 16-state model, Ref. 9), the sight (lead-computing) dynamics, the display gains, nor the simulation covariance it matched; Table 5's values are also illegible in the OCR",
+            note: "the paper gives the target model (dφ_T/dt = -φ_T/13 + w, 5.25 deg rms), the 8 observations, the 3 controls and T_n, but not the attacker's linearised 4 g turn dynamics (the A, B of the 16-state model, Ref. 9), the sight (lead-computing) dynamics, the display gains, nor the simulation covariance it matched; Table 5's values are also illegible in the OCR",
             preset: Preset::NotPossible,
         },
     ]
@@ -151,6 +179,16 @@ pub fn run(e: &Item<'_>, p: &OcmPreset, _ctx: &Ctx) -> anyhow::Result<Product> {
             e.id,
             e.reproduces,
             ocm::identify_roundtrip(&pr, plant).map_err(internal)?,
+        ),
+        OcmPreset::MonteCarlo(plant, seeds) => figure_product(
+            e.id,
+            e.reproduces,
+            ocm::identify_monte_carlo(&pr, plant, seeds).map_err(internal)?,
+        ),
+        OcmPreset::CovarianceMaps(plant) => figure_product(
+            e.id,
+            e.reproduces,
+            ocm::figure_covariance(&pr, plant, e.reproduces).map_err(internal)?,
         ),
     }
 }

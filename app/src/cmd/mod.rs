@@ -3,6 +3,7 @@
 pub mod files;
 pub mod list;
 pub mod model;
+pub mod ocm;
 pub mod reproduce;
 pub mod run;
 pub mod table;

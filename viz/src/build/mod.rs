@@ -65,7 +65,7 @@ enum Req<'a> {
 /// Rows of requests: line and bar panels one per row (side by side when they are the
 /// slices of a surface), planes and maps two per row, mode shapes four per row.
 fn plan(fig: &FigureData) -> Vec<(Vec<Req<'_>>, f32)> {
-    let has_surface = fig.parts.iter().any(|p| matches!(p, Part::Surface(_)));
+    let has_surface = fig.parts.iter().any(|p| matches!(p, Part::Surface(s) if !s.heat_only));
     let multi_part = fig.parts.len() > 1;
     let mut rows: Vec<(Vec<Req>, f32)> = Vec::new();
     let mut pending: Vec<Req> = Vec::new();
@@ -102,6 +102,7 @@ fn plan(fig: &FigureData) -> Vec<(Vec<Req<'_>>, f32)> {
                 }
             }
             Part::Plane(p) => pending.push(Req::Plane(p)),
+            Part::Surface(s) if s.heat_only => pending.push(Req::Heat(s)),
             Part::Surface(s) => {
                 flush(&mut pending, &mut rows);
                 rows.push((vec![Req::Surf3D(s), Req::Heat(s)], 1.6));
