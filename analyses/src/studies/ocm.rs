@@ -421,7 +421,7 @@ pub fn table_params(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<T
         notes.push_str(&format!("{s}. "));
     }
     notes.push_str(&format!(
-        "\n\n- **Sensitivities** `acoss_sens_*`: the paper's ΔM_i = VᵀQᵀWQV(Δp_i)² for a 10 % change of p_i with the other parameters re-optimised, at the printed parameters, with the σ_ij, σ_G, σ_ψ, σ_R of acoss's seeded experiment there ({} runs of {} s). The paper does not state Δp_i, N or its σ, so only the ranking is comparable, not the scale. Under M_T the Jacobian has rank {} of {} (the covariance identities leave only {} independent numbers), so most M_T sensitivities are zero: those parameters can be moved without changing the covariance at all. The paper's non-zero time-match sensitivities for all nine parameters are not possible in the default formulation.\n",
+        "\n\n- **Sensitivities** `acoss_sens_*`: the paper's ΔM_i = V^TQ^TWQV(Δp_i)² for a 10 % change of p_i with the other parameters re-optimised, at the printed parameters, with the σ_ij, σ_G, σ_ψ, σ_R of acoss's seeded experiment there ({} runs of {} s). The paper does not state Δp_i, N or its σ, so only the ranking is comparable, not the scale. Under M_T the Jacobian has rank {} of {} (the covariance identities leave only {} independent numbers), so most M_T sensitivities are zero: those parameters can be moved without changing the covariance at all. The paper's non-zero time-match sensitivities for all nine parameters are not possible in the default formulation.\n",
         default_experiment().runs,
         default_experiment().record_s,
         fit_t.rank,
@@ -439,7 +439,7 @@ pub fn table_params(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<T
     let sim_worst = sim_ids.iter().map(|r| r.2.abs()).fold(0.0, f64::max);
     if fit_sim.cost > 4.0 {
         notes.push_str(&format!(
-            "- The fit does not reach the printed simulation matrix (M = {} ≫ 1): that matrix violates the stationarity identities every stationary covariance obeys (largest residual {} at K = {}, rms {} at its own best K), so no operator model can match it within the experiment's σ.{}\n",
+            "- The fit does not reach the printed simulation matrix (M = {} >> 1): that matrix violates the stationarity identities every stationary covariance obeys (largest residual {} at K = {}, rms {} at its own best K), so no operator model can match it within the experiment's σ.{}\n",
             short(fit_sim.cost, 3),
             short(sim_worst, 3),
             K_PRINTED,
@@ -1312,7 +1312,7 @@ pub fn fit_figure(task: &crate::ocm::model::Task, free: &[ParamId], fit: &Fit, t
         panels.push(BarPanel {
             name: "error".into(),
             title: "estimate − truth in units of the Gauss–Newton σ".into(),
-            value: Quantity::new("(p̂ − p)/σ", "", "z"),
+            value: Quantity::new("(p_est − p)/σ", "", "z"),
             scale: Scale::Linear,
             series: vec![BarSeries {
                 name: "z".into(),
@@ -1330,10 +1330,10 @@ pub fn fit_figure(task: &crate::ocm::model::Task, free: &[ParamId], fit: &Fit, t
         panels.push(BarPanel {
             name: "relative_sigma".into(),
             title: "Gauss–Newton standard deviation relative to the estimate".into(),
-            value: Quantity::new("σ / |p̂|", "", "rel_sigma"),
+            value: Quantity::new("σ / |p_est|", "", "rel_sigma"),
             scale: Scale::Log10,
             series: vec![BarSeries {
-                name: "σ/|p̂|".into(),
+                name: "σ/|p_est|".into(),
                 csv: "rel_sigma".into(),
                 tone: Tone::Series(1),
                 values: (0..free.len()).map(|k| std[k] / fit.params[k].abs()).collect(),
@@ -1634,7 +1634,7 @@ pub fn figure_covariance(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Res
         .map(|(i, j)| diff[(i, j)].abs())
         .fold(0.0, f64::max);
     let about = format!(
-        "{}\n\nHeat maps of the augmented covariance E{{χχᵀ}} in the paper's state order ({order}); every cell carries its value. acoss: the default OCM ({}) at the printed Table {} time-match parameters with K = {}; the largest |acoss − printed| is {}. The entries, their OCR resolutions and the fit that does reproduce the printed matrix are in `ocm-table-{table_no}`.\n{}",
+        "{}\n\nHeat maps of the augmented covariance E{{χχ^T}} in the paper's state order ({order}); every cell carries its value. acoss: the default OCM ({}) at the printed Table {} time-match parameters with K = {}; the largest |acoss − printed| is {}. The entries, their OCR resolutions and the fit that does reproduce the printed matrix are in `ocm-table-{table_no}`.\n{}",
         opening(
             reproduces,
             &format!(" as heat maps: the augmented covariance, {} plant.", plant.label()),
