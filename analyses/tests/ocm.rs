@@ -391,3 +391,49 @@ fn chi2_quantiles_are_close_to_the_tables() {
     // (Wilson–Hilferty is 0.7 % high at 99.9 % for k = 8; the docs claim 1 %.)
     assert!((chi2_quantile(8, 3.090) - 26.124).abs() < 0.01 * 26.124);
 }
+
+#[test]
+fn model_agrees_with_the_scipy_peer() {
+    // tools/peers/ocm_peer.py re-implements the default formulation with scipy's CARE,
+    // Lyapunov and expm (analyses/tests/data/ocm_peer.json). Both solve the same fixed
+    // point to 1e-13; the covariance and Y_eff agree to 1e-8 relative (the two Riccati
+    // solvers' residuals, ~1e-12, amplified by the fixed point's sensitivity).
+    let j: serde_json::Value = serde_json::from_str(include_str!("data/ocm_peer.json")).unwrap();
+    let task = pursuit(Plant::Integrator, 1.0);
+    let p = Params {
+        tau_s: 0.13,
+        tau_n_s: vec![0.09],
+        q: vec![2380.0, 377.0, 0.0, 0.0],
+        obs_noise_db: vec![-11.0, -10.0, -7.0, -10.0],
+        motor_noise_db: vec![-18.0],
+    };
+    let sol = solve(&task, &p, &Conventions::default()).unwrap();
+    let n = task.n();
+    for i in 0..n {
+        for j2 in 0..n {
+            let want = j["x"][i][j2].as_f64().unwrap();
+            assert!(
+                (sol.x[(i, j2)] - want).abs() < 1e-8 * 2.25,
+                "X[{i},{j2}] {} vs {want}",
+                sol.x[(i, j2)]
+            );
+        }
+    }
+    let om: Vec<f64> = j["omega"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let ours = input_frequencies(100.0);
+    assert!(om.iter().zip(&ours).all(|(a, b)| (a - b).abs() < 1e-14 * b));
+    for (k, d) in describing_function(&task, &sol, &ours).iter().enumerate() {
+        let want = c64::new(j["y_eff_re"][k].as_f64().unwrap(), j["y_eff_im"][k].as_f64().unwrap());
+        assert!(
+            (d.y_eff - want).norm() < 1e-8 * want.norm(),
+            "ω = {}: {} vs {want}",
+            om[k],
+            d.y_eff
+        );
+    }
+}

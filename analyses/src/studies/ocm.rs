@@ -380,8 +380,13 @@ pub fn table_params(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<T
     for r in &t.rows {
         let id = key_id(&r.param);
         let k = id.and_then(|id| free.iter().position(|f| *f == id));
-        let st = k.map_or(f64::NAN, |k| fit_t.sensitivity[k]);
-        let sf = k.map_or(f64::NAN, |k| fit_f.sensitivity[k]);
+        // Below 1e-9 of the largest: round-off in a null direction, shown as 0.
+        let tiny = |v: &[f64], x: f64| {
+            let m = v.iter().copied().fold(0.0, f64::max);
+            if x.abs() < 1e-9 * m { 0.0 } else { x }
+        };
+        let st = k.map_or(f64::NAN, |k| tiny(&fit_t.sensitivity, fit_t.sensitivity[k]));
+        let sf = k.map_or(f64::NAN, |k| tiny(&fit_f.sensitivity, fit_f.sensitivity[k]));
         let e = id.map_or(f64::NAN, est);
         let pt = num(&r.time);
         rows.push(vec![
