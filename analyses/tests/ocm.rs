@@ -437,3 +437,51 @@ fn model_agrees_with_the_scipy_peer() {
         );
     }
 }
+
+#[test]
+fn pade_delay_option_is_consistent_and_close_to_the_exact_delay() {
+    use acoss_analyses::ocm::model::DelayModel;
+    let pade = Conventions {
+        delay: DelayModel::Pade1,
+        ..Conventions::default()
+    };
+    for plant in PLANTS {
+        let task = pursuit(plant, 1.0);
+        let p = printed_freq(plant);
+        let sol = solve(&task, &p, &pade).unwrap();
+        // Its own invariants: the spectral integral of the Padé loop equals its covariance
+        // (1e-5 as for the exact delay), and the stationarity identities hold.
+        let xs = covariance_from_spectra(&task, &sol, 400);
+        let n = task.n();
+        let scale = (0..n).map(|i| sol.x[(i, i)]).fold(0.0, f64::max);
+        for i in 0..n {
+            for j in 0..n {
+                assert!(
+                    (xs[(i, j)] - sol.x[(i, j)]).abs() < 1e-5 * scale,
+                    "{plant:?} Padé X[{i},{j}]"
+                );
+            }
+        }
+        for (_, _, r) in stationarity_identities(&task, &sol.x) {
+            assert!(r.abs() < 1e-10 * scale.max(13.5));
+        }
+        // For a short delay the first-order Padé approximant (error O((ωτ)³) in phase) gives
+        // nearly the exact-delay covariance: at τ = 0.02 s within 1 % of the largest variance.
+        let mut short = p.clone();
+        short.tau_s = 0.02;
+        let xe = solve(&task, &short, &Conventions::default()).unwrap().x;
+        let xp = solve(&task, &short, &pade).unwrap().x;
+        let sc = (0..n).map(|i| xe[(i, i)]).fold(0.0, f64::max);
+        for i in 0..n {
+            for j in 0..n {
+                assert!(
+                    (xe[(i, j)] - xp[(i, j)]).abs() < 0.01 * sc,
+                    "{plant:?} τ = 0.02: X[{i},{j}] {} vs {}",
+                    xe[(i, j)],
+                    xp[(i, j)]
+                );
+            }
+        }
+        assert!(sol.fixed_point_change < 1e-13);
+    }
+}

@@ -452,6 +452,13 @@ pub fn run(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result
             why: "needs 0 < dt ≤ 0.05 s, records ≥ 10 s, at least 2 runs".into(),
         });
     }
+    if sol.delay != super::model::DelayModel::Exact {
+        return Err(OcmError::Domain {
+            field: "conventions.delay".into(),
+            value: "pade1".into(),
+            why: "the experiment simulates the operator with the exact delay; use the exact-delay formulation".into(),
+        });
+    }
     let d = (sol.tau_s / st.dt_s).round() as usize;
     let n = task.n();
     let disc_r = discretise(task, sol, st.dt_s, d, true)?;

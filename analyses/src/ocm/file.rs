@@ -22,6 +22,7 @@
 //! pi_factor = true
 //! motor_reference = "commanded" # or "control"
 //! # g = [1.0]                   # give g instead of solving it for τ_n
+//! # delay = "pade1"             # first-order Padé delay instead of the exact one
 //! ```
 //! A general task gives the command filter (`[command] a, d, w`), the plant
 //! (`[plant] a, b, states, controls`), one `[[observation]]` per observed variable
@@ -145,6 +146,8 @@ struct RawConventions {
     motor_reference: Option<String>,
     #[serde(default)]
     g: Option<Vec<f64>>,
+    #[serde(default)]
+    delay: Option<String>,
 }
 
 /// A parsed task file.
@@ -411,6 +414,19 @@ pub fn parse_task(text: &str, src: &str) -> Result<TaskFile, FileError> {
                         src,
                         "conventions.motor_reference",
                         format!("\"{other}\": expected \"commanded\" or \"control\""),
+                    ));
+                }
+            };
+        }
+        if let Some(d) = &c.delay {
+            conventions.delay = match d.as_str() {
+                "exact" => super::model::DelayModel::Exact,
+                "pade1" => super::model::DelayModel::Pade1,
+                other => {
+                    return Err(err(
+                        src,
+                        "conventions.delay",
+                        format!("\"{other}\": expected \"exact\" or \"pade1\""),
                     ));
                 }
             };

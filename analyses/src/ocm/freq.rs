@@ -66,24 +66,36 @@ pub fn loop_response(task: &Task, sol: &Solution, s: c64) -> LoopResponse {
     let (nc, np, m, n, ny) = (task.n_c(), task.n_p(), task.m(), task.n(), task.n_y());
     let u0 = task.u0();
     let a = &sol.a_e;
+    let ne = a.nrows();
     let delay = (-s * c64::new(sol.tau_s, 0.0)).exp();
     let ea = cplx(&sol.e_a_tau);
     let eb = cplx(&sol.b_e);
     let lam = cplx(&sol.lambda);
     let kf = cplx(&sol.k_f);
-    let c = cplx(&task.c_obs);
+    let c = cplx(&sol.c_est);
     // (sI − A + K_f C)
     let filt = &si_minus(a, s) + &kf * &c;
     let f_b = solve(&filt, &eb);
     let f_k = solve(&filt, &kf);
-    let ident = Mat::<c64>::identity(n, n);
-    let ea_d = Mat::from_fn(n, n, |i, j| ea[(i, j)] * delay);
+    let ident = Mat::<c64>::identity(ne, ne);
+    let ea_d = Mat::from_fn(ne, ne, |i, j| ea[(i, j)] * delay);
     let pred = solve(&si_minus(a, s), &(&(&ident - &ea_d) * &eb));
     let mu = &(&ea_d * &f_b) + &pred;
     let im = Mat::<c64>::identity(m, m);
     let lhs = &im + &lam * &mu;
     let rhs = -(&(&lam * &ea_d) * &f_k);
-    let h = solve(&lhs, &rhs);
+    // H maps the operator's observation (with its noise) to u_c; the signal reaches that
+    // observation through the Padé all-pass P(s) when the delay is approximated (the
+    // exact delay is inside H already).
+    let h_noise = solve(&lhs, &rhs);
+    let h = match sol.delay {
+        super::model::DelayModel::Exact => h_noise.clone(),
+        super::model::DelayModel::Pade1 => {
+            let tau = sol_tau_pade(task, sol);
+            let pz = (c64::new(1.0, 0.0) - s * (tau / 2.0)) / (c64::new(1.0, 0.0) + s * (tau / 2.0));
+            Mat::from_fn(h_noise.nrows(), h_noise.ncols(), |i, j| h_noise[(i, j)] * pz)
+        }
+    };
     // Neuromotor lag (T_n s + I)^{-1}.
     let tn = cplx(&sol.t_n);
     let nn_mat = Mat::from_fn(m, m, |i, j| {
@@ -97,12 +109,13 @@ pub fn loop_response(task: &Task, sol: &Solution, s: c64) -> LoopResponse {
     let gy = &(&cx * &px) + &cu;
     let f = &im - &(&(&nn * &h) * &gy);
     let fnn = solve(&f, &nn);
-    let t_uy = &fnn * &h;
+    let t_uc_y = &fnn * &h;
+    let t_uy = &fnn * &h_noise;
     let t_uu = fnn;
     // Command response.
     let pc = solve(&si_minus(&task.a_c, s), &cplx(&task.d_c));
     let cc = cplx(&cols(&task.c_obs, 0, nc));
-    let u_w = &(&t_uy * &cc) * &pc;
+    let u_w = &(&t_uc_y * &cc) * &pc;
     let stack = |chi_c: Option<&Mat<c64>>, u: &Mat<c64>| {
         let k = u.ncols();
         let xp = &px * u;
@@ -128,6 +141,12 @@ pub fn loop_response(task: &Task, sol: &Solution, s: c64) -> LoopResponse {
         t_uy,
         t_uu,
     }
+}
+
+/// τ of a Padé solution: the ξ rows of the estimator's model are −2/τ on the diagonal.
+fn sol_tau_pade(task: &Task, sol: &Solution) -> f64 {
+    let n = task.n();
+    -2.0 / sol.a_e[(n, n)]
 }
 
 /// Describing function and remnant at one frequency (SISO tasks: one command, one

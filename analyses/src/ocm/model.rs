@@ -30,8 +30,8 @@
 //!
 //! # Options (named in every record)
 //! No π in the noise ratios; motor noise relative to $E\{u_p^2\}$ instead of $E\{u_c^2\}$;
-//! $g$ given instead of solved for $\tau_n$. (A Padé delay is not implemented: the exact
-//! delay is used throughout.)
+//! $g$ given instead of solved for $\tau_n$; a first-order Padé delay on every observation
+//! instead of the exact delay (its states appended to the estimator's model).
 //!
 //! # Errors
 //! [`OcmError`]: a parameter outside its domain (names it and the value), a Riccati or
@@ -252,6 +252,18 @@ pub enum RateWeight {
     Given(Vec<f64>),
 }
 
+/// How the observation delay is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DelayModel {
+    /// The exact delay: Kalman filter on the delayed observations and the $e^{A\tau}$
+    /// predictor (default).
+    Exact,
+    /// A first-order Padé approximant $(1 - s\tau/2)/(1 + s\tau/2)$ on every observation,
+    /// its states appended to the estimator's model (no predictor).
+    Pade1,
+}
+
 /// The formulation's conventions; every record names them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Conventions {
@@ -261,6 +273,13 @@ pub struct Conventions {
     pub motor_reference: MotorReference,
     /// How $g$ is found.
     pub rate_weight: RateWeight,
+    /// How the delay is modelled.
+    #[serde(default = "exact_delay")]
+    pub delay: DelayModel,
+}
+
+fn exact_delay() -> DelayModel {
+    DelayModel::Exact
 }
 
 impl Default for Conventions {
@@ -269,6 +288,7 @@ impl Default for Conventions {
             pi_factor: true,
             motor_reference: MotorReference::Commanded,
             rate_weight: RateWeight::SolveForTauN,
+            delay: DelayModel::Exact,
         }
     }
 }
@@ -277,7 +297,7 @@ impl Conventions {
     /// One line naming the formulation.
     pub fn describe(&self) -> String {
         format!(
-            "V = ρ{}E{{y²}}; motor noise relative to E{{{}²}}; {}; exact delay",
+            "V = ρ{}E{{y²}}; motor noise relative to E{{{}²}}; {}; {}",
             if self.pi_factor { "π" } else { "" },
             match self.motor_reference {
                 MotorReference::Commanded => "u_c",
@@ -286,6 +306,10 @@ impl Conventions {
             match &self.rate_weight {
                 RateWeight::SolveForTauN => "g solved for τ_n".to_string(),
                 RateWeight::Given(g) => format!("g given ({g:?})"),
+            },
+            match self.delay {
+                DelayModel::Exact => "exact delay",
+                DelayModel::Pade1 => "first-order Padé delay",
             }
         )
     }
@@ -296,7 +320,7 @@ impl Conventions {
 pub struct Solution {
     /// $E\{\chi\chi^\mathsf{T}\}$ in the task's state order.
     pub x: Mat<f64>,
-    /// Covariance of the estimate $\hat X$.
+    /// Covariance of the estimator's state estimate $\hat X$ (χ; with a Padé delay [χ; ξ]).
     pub x_hat: Mat<f64>,
     /// Predictor error covariance $E_\tau$.
     pub e_tau: Mat<f64>,
@@ -330,6 +354,11 @@ pub struct Solution {
     pub g_iterations: usize,
     /// The delay τ (s).
     pub tau_s: f64,
+    /// The estimator's observation matrix (the task's $\bar C$; with a Padé delay
+    /// $[-\bar C,\ 2I]$ on the augmented state).
+    pub c_est: Mat<f64>,
+    /// The delay model used.
+    pub delay: DelayModel,
 }
 
 /// $10^{\text{dB}/10}$.
@@ -539,8 +568,36 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
     let b_e = Mat::from_fn(n, m, |i, k| if i >= u0 { gu[(i - u0, k)] } else { 0.0 });
     let gx = Mat::from_fn(m, n, |i, j| if j < u0 { gains[(i, j)] } else { 0.0 });
     let lambda = &t_n * &gx;
+    // A Padé delay: one state ξ per observation, ξ̇ = (2/τ)(C̄χ − ξ), observed y_d = 2ξ − C̄χ;
+    // the estimator works on [χ; ξ] with no further delay.
+    let pade = conv.delay == DelayModel::Pade1 && p.tau_s > 0.0;
+    let (a_e, b_e, lambda, c_est, tau_est) = if pade {
+        let na = n + ny;
+        let r = 2.0 / p.tau_s;
+        let a = Mat::from_fn(na, na, |i, j| match (i < n, j < n) {
+            (true, true) => a_e[(i, j)],
+            (false, true) => r * task.c_obs[(i - n, j)],
+            (false, false) if i == j => -r,
+            _ => 0.0,
+        });
+        let b = Mat::from_fn(na, m, |i, k| if i < n { b_e[(i, k)] } else { 0.0 });
+        let l = Mat::from_fn(m, na, |k, j| if j < n { lambda[(k, j)] } else { 0.0 });
+        let c = Mat::from_fn(ny, na, |i, j| {
+            if j < n {
+                -task.c_obs[(i, j)]
+            } else if j - n == i {
+                2.0
+            } else {
+                0.0
+            }
+        });
+        (a, b, l, c, 0.0)
+    } else {
+        (a_e, b_e, lambda, task.c_obs.clone(), p.tau_s)
+    };
+    let ne = a_e.nrows();
     let a_cl = &a_e - &b_e * &lambda;
-    let e_a_tau = expm(&(&a_e * p.tau_s)).map_err(la("e^{Aτ}"))?;
+    let e_a_tau = expm(&(&a_e * tau_est)).map_err(la("e^{Aτ}"))?;
     let rho_y: Vec<f64> = p.obs_noise_db.iter().map(|d| db_to_ratio(*d)).collect();
     let rho_u: Vec<f64> = p.motor_noise_db.iter().map(|d| db_to_ratio(*d)).collect();
     let pi = if conv.pi_factor { std::f64::consts::PI } else { 1.0 };
@@ -562,29 +619,31 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
         // Process noise of the estimator model: command noise and G_u v_m.
         let vm = Mat::from_fn(m, m, |i, j| if i == j { v_m[i] } else { 0.0 });
         let wm = &gu * &vm * gu.transpose();
-        let w_e = Mat::from_fn(n, n, |i, j| {
+        let w_e = Mat::from_fn(ne, ne, |i, j| {
             if i < nc && j < nc {
                 wc[(i, j)]
-            } else if i >= u0 && j >= u0 {
+            } else if i >= u0 && j >= u0 && i < n && j < n {
                 wm[(i - u0, j - u0)]
             } else {
                 0.0
             }
         });
         let vy = Mat::from_fn(ny, ny, |i, j| if i == j { v_y[i] } else { 0.0 });
-        let est = lqe(&a_e, &Mat::<f64>::identity(n, n), &task.c_obs, &w_e, &vy)
+        let est = lqe(&a_e, &Mat::<f64>::identity(ne, ne), &c_est, &w_e, &vy)
             .map_err(la("Kalman filter on the delayed observations (CARE)"))?;
-        let e_tau = if p.tau_s > 0.0 {
-            let drift = van_loan(&a_e, &w_e, p.tau_s).map_err(la("predictor error integral"))?;
+        let e_tau = if tau_est > 0.0 {
+            let drift = van_loan(&a_e, &w_e, tau_est).map_err(la("predictor error integral"))?;
             &e_a_tau * &est.p * e_a_tau.transpose() + drift
         } else {
             est.p.clone()
         };
         let drive = &e_a_tau * &est.l * &vy * est.l.transpose() * e_a_tau.transpose();
-        let drive = Mat::from_fn(n, n, |i, j| 0.5 * (drive[(i, j)] + drive[(j, i)]));
-        let x_hat = lyap(&a_cl, &drive).map_err(la("covariance of the estimate (Lyapunov)"))?;
-        let x = &x_hat + &e_tau;
-        let x = Mat::from_fn(n, n, |i, j| 0.5 * (x[(i, j)] + x[(j, i)]));
+        let drive = Mat::from_fn(ne, ne, |i, j| 0.5 * (drive[(i, j)] + drive[(j, i)]));
+        let x_hat_e = lyap(&a_cl, &drive).map_err(la("covariance of the estimate (Lyapunov)"))?;
+        let x_e = &x_hat_e + &e_tau;
+        // χ's block (with a Padé delay the estimator's state also holds ξ).
+        let x = Mat::from_fn(n, n, |i, j| 0.5 * (x_e[(i, j)] + x_e[(j, i)]));
+        let x_hat = x_hat_e.clone();
         let ey = &task.c_obs * &x * task.c_obs.transpose();
         let new_vy: Vec<f64> = (0..ny).map(|i| rho_y[i] * pi * ey[(i, i)].max(0.0)).collect();
         let new_vm: Vec<f64> = match conv.motor_reference {
@@ -636,7 +695,9 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
                 fixed_point_iterations: it,
                 fixed_point_change: change,
                 g_iterations,
-                tau_s: p.tau_s,
+                tau_s: tau_est,
+                c_est,
+                delay: if pade { DelayModel::Pade1 } else { DelayModel::Exact },
             });
         }
     }

@@ -665,6 +665,13 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Tabl
                 ..Conventions::default()
             },
         ),
+        (
+            "first-order Padé delay",
+            Conventions {
+                delay: crate::ocm::model::DelayModel::Pade1,
+                ..Conventions::default()
+            },
+        ),
     ] {
         if let Ok(so) = solve(&task, &p_time, &c) {
             let e2 = so.x[(0, 0)] - 2.0 * so.x[(0, 2)] + so.x[(2, 2)];
