@@ -6,7 +6,7 @@ use acoss_analyses::ocm::freq::describing_function;
 use acoss_analyses::ocm::ident::{Match, Problem, exact_statistics};
 use acoss_analyses::ocm::model::{Conventions, Params, solve};
 use acoss_analyses::ocm::tasks::{Plant, input_frequencies, pursuit};
-use acoss_analyses::studies::ocm::{OcmPrinted, Which, free_params, printed_params};
+use acoss_analyses::studies::ocm::{OcmPrinted, Which, free_params, offset_start, printed_params};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -30,10 +30,7 @@ fn bench(c: &mut Criterion) {
         });
         let (cov, fr) = exact_statistics(&task, &p, &conv, &om, (0.05, 0.05, 5.0, 0.1)).unwrap();
         let free = free_params(plant, &p);
-        let mut start = p.clone();
-        for (k, id) in free.iter().enumerate() {
-            id.set(&mut start, id.get(&p) * if k % 2 == 0 { 1.25 } else { 0.75 });
-        }
+        let start = offset_start(&p, &free);
         g.sample_size(10);
         g.bench_function(format!("identify_8_params_mt_mf_from_25pc_off_{tag}"), |b| {
             b.iter(|| {

@@ -10,7 +10,7 @@ use acoss_analyses::ocm::model::{Conventions, OcmError, Params, solve, stationar
 use acoss_analyses::ocm::tasks::{Plant, command_variances, input_frequencies, pursuit};
 use acoss_analyses::studies::ocm::{
     EXTRA_STARTS, OcmPrinted, Which, chi2_quantile, default_experiment, free_params, identify_monte_carlo, infer_k,
-    printed_params,
+    offset_start, printed_params,
 };
 
 /// Table 1 frequency match (K/s; τ_n of the time match) and Table 2 frequency match (K/s²).
@@ -135,10 +135,7 @@ fn noise_free_round_trip_recovers_all_eight_parameters() {
             exact_statistics(&task, &truth, &conv, &input_frequencies(100.0), (0.05, 0.05, 5.0, 0.1)).unwrap();
         let free = free_params(plant, &truth);
         assert_eq!(free.len(), 8);
-        let mut start = truth.clone();
-        for (k, id) in free.iter().enumerate() {
-            id.set(&mut start, id.get(&truth) * if k % 2 == 0 { 1.25 } else { 0.75 });
-        }
+        let start = offset_start(&truth, &free);
         let pr = Problem {
             task: &task,
             conv: &conv,
@@ -335,10 +332,7 @@ fn seeded_experiment_round_trip_contains_the_truth() {
     // The command variance is measured within 4σ of the filter's 1.0.
     assert!((ex.cov.mean[0][0] - 1.0).abs() < 4.0 * ex.cov.sigma[0][0]);
     let free = free_params(plant, &truth);
-    let mut start = truth.clone();
-    for (k, id) in free.iter().enumerate() {
-        id.set(&mut start, id.get(&truth) * if k % 2 == 0 { 1.25 } else { 0.75 });
-    }
+    let start = offset_start(&truth, &free);
     let pr = Problem {
         task: &task,
         conv: &conv,

@@ -60,37 +60,44 @@ fn scratch(root: &Path) -> tempfile::TempDir {
     dir
 }
 
-#[test]
-fn every_verb_help_example_runs() {
+/// Runs every `acoss …` line after "Example" in `acoss <cmd…> --help`, in a scratch
+/// directory, and checks one of them starts with `acoss <cmd…> `.
+fn help_examples_run(cmd: &[&str]) {
     let bin = env!("CARGO_BIN_EXE_acoss");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    for verb in VERBS.iter().chain(&["inspect"]) {
-        let dir = scratch(root);
-        let help = Command::new(bin).args([verb, "--help"]).output().unwrap();
-        assert!(help.status.success(), "{verb} --help");
-        let text = String::from_utf8(help.stdout).unwrap();
-        let tail = text
-            .split("Example")
-            .nth(1)
-            .unwrap_or_else(|| panic!("`acoss {verb} --help` has no example:\n{text}"));
-        let lines: Vec<&str> = tail
-            .lines()
-            .map(str::trim)
-            .filter(|l| l.starts_with("acoss "))
-            .collect();
+    let dir = scratch(root);
+    let shown = cmd.join(" ");
+    let help = Command::new(bin).args(cmd).arg("--help").output().unwrap();
+    assert!(help.status.success(), "{shown} --help");
+    let text = String::from_utf8(help.stdout).unwrap();
+    let tail = text
+        .split("Example")
+        .nth(1)
+        .unwrap_or_else(|| panic!("`acoss {shown} --help` has no example:\n{text}"));
+    let lines: Vec<&str> = tail
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("acoss "))
+        .collect();
+    assert!(
+        lines.iter().any(|l| l.starts_with(&format!("acoss {shown} "))),
+        "{shown}: {lines:?}"
+    );
+    for line in lines {
+        let args: Vec<String> = words(line).into_iter().skip(1).collect();
+        let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
         assert!(
-            lines.iter().any(|l| l.starts_with(&format!("acoss {verb} "))),
-            "{verb}: {lines:?}"
+            r.status.success(),
+            "`{line}` (from `acoss {shown} --help`) failed: {}",
+            String::from_utf8_lossy(&r.stderr)
         );
-        for line in lines {
-            let args: Vec<String> = words(line).into_iter().skip(1).collect();
-            let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
-            assert!(
-                r.status.success(),
-                "`{line}` (from `acoss {verb} --help`) failed: {}",
-                String::from_utf8_lossy(&r.stderr)
-            );
-        }
+    }
+}
+
+#[test]
+fn every_verb_help_example_runs() {
+    for verb in VERBS.iter().chain(&["inspect"]) {
+        help_examples_run(&[verb]);
     }
 }
 
@@ -153,31 +160,7 @@ fn readme_ocm_examples_run() {
 /// `acoss ocm identify --help` and `acoss ocm simulate --help` end with examples that run.
 #[test]
 fn ocm_help_examples_run() {
-    let bin = env!("CARGO_BIN_EXE_acoss");
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     for sub in ["simulate", "identify"] {
-        let dir = scratch(root);
-        let help = Command::new(bin).args(["ocm", sub, "--help"]).output().unwrap();
-        assert!(help.status.success());
-        let text = String::from_utf8(help.stdout).unwrap();
-        let tail = text.split("Example").nth(1).expect("an example");
-        let lines: Vec<&str> = tail
-            .lines()
-            .map(str::trim)
-            .filter(|l| l.starts_with("acoss "))
-            .collect();
-        assert!(
-            lines.iter().any(|l| l.starts_with(&format!("acoss ocm {sub} "))),
-            "{lines:?}"
-        );
-        for line in lines {
-            let args: Vec<String> = words(line).into_iter().skip(1).collect();
-            let r = Command::new(bin).args(&args).current_dir(dir.path()).output().unwrap();
-            assert!(
-                r.status.success(),
-                "`{line}` failed: {}",
-                String::from_utf8_lossy(&r.stderr)
-            );
-        }
+        help_examples_run(&["ocm", sub]);
     }
 }

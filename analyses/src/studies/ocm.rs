@@ -199,6 +199,16 @@ pub fn default_experiment() -> experiment::Settings {
     }
 }
 
+/// The start of the round trips: every free parameter 25 % off the truth, alternately
+/// above and below (the "started 20–30 % off").
+pub fn offset_start(truth: &Params, free: &[ParamId]) -> Params {
+    let mut start = truth.clone();
+    for (k, id) in free.iter().enumerate() {
+        id.set(&mut start, id.get(truth) * if k % 2 == 0 { 1.25 } else { 0.75 });
+    }
+    start
+}
+
 /// Plant gain used for the printed tables (inferred, see [`infer_k`]).
 pub const K_PRINTED: f64 = 1.0;
 
@@ -1047,10 +1057,7 @@ pub fn identify_roundtrip(pr: &OcmPrinted, plant: Plant) -> Result<FigureStudy<V
     let om = input_frequencies(100.0);
     let ex = experiment::run(&task, &sol, &default_experiment(), &om)?;
     let free = free_params(plant, &truth);
-    let mut start = truth.clone();
-    for (k, id) in free.iter().enumerate() {
-        id.set(&mut start, id.get(&truth) * if k % 2 == 0 { 1.25 } else { 0.75 });
-    }
+    let start = offset_start(&truth, &free);
     let problem = Problem {
         task: &task,
         conv: &conv,
