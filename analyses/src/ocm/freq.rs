@@ -63,7 +63,7 @@ pub struct LoopResponse {
 
 /// The responses at $s$.
 pub fn loop_response(task: &Task, sol: &Solution, s: c64) -> LoopResponse {
-    let (nc, np, m, n, ny) = (task.n_c(), task.n_p(), task.m(), task.n(), task.n_y());
+    let (nc, np, m, n) = (task.n_c(), task.n_p(), task.m(), task.n());
     let u0 = task.u0();
     let a = &sol.a_e;
     let ne = a.nrows();
@@ -132,7 +132,6 @@ pub fn loop_response(task: &Task, sol: &Solution, s: c64) -> LoopResponse {
     let chi_w = stack(Some(&pc), &u_w);
     let chi_ny = stack(None, &t_uy);
     let chi_nm = stack(None, &t_uu);
-    let _ = ny;
     LoopResponse {
         h,
         chi_w,

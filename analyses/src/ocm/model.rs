@@ -715,7 +715,6 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
 pub fn stationarity_identities(task: &Task, x: &Mat<f64>) -> Vec<(usize, usize, f64)> {
     let (a, _) = regulator_system(task);
     let u0 = task.u0();
-    let n = task.n();
     let wc = &task.d_c * &task.w_c * task.d_c.transpose();
     let ax = &a * x;
     let mut out = Vec::new();
@@ -725,7 +724,6 @@ pub fn stationarity_identities(task: &Task, x: &Mat<f64>) -> Vec<(usize, usize, 
             if i < task.n_c() && j < task.n_c() {
                 r += wc[(i, j)];
             }
-            let _ = n;
             out.push((i, j, r));
         }
     }

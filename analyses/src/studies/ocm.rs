@@ -253,7 +253,7 @@ fn dev(a: f64, b: f64) -> String {
 }
 
 /// σ_ij = half a unit of the last printed digit (the print's resolution).
-fn print_resolution(token: &str, value: f64) -> f64 {
+fn print_resolution(token: &str) -> f64 {
     let t: String = token
         .split(" (")
         .next()
@@ -266,7 +266,6 @@ fn print_resolution(token: &str, value: f64) -> f64 {
         .nth(1)
         .map_or(0, |d| d.chars().filter(|c| c.is_ascii_digit()).count());
     let unit = 10f64.powi(-(decimals as i32));
-    let _ = value;
     0.5 * unit.max(0.01)
 }
 
@@ -300,7 +299,7 @@ pub fn fit_covariance(
 
 /// Tables 1 / 2: printed parameters and sensitivities beside what acoss can compute from
 /// the printed numbers.
-pub fn table_params(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<TableStudy<Value>, OcmError> {
+pub fn table_params(pr: &OcmPrinted, plant: Plant) -> Result<TableStudy<Value>, OcmError> {
     let task = pursuit(plant, K_PRINTED);
     let conv = Conventions::default();
     let t = pr.params(plant);
@@ -482,7 +481,6 @@ pub fn table_params(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<T
         "tau_n_with_g_1_s": g1.t_n[(0, 0)],
         "headline": {"rows": rows.len(), "rank_M_T": fit_t.rank, "rank_M_F": fit_f.rank},
     });
-    let _ = reproduces;
     Ok(TableStudy {
         title: format!("{} — printed vs acoss", t.title),
         header: header.iter().map(|s| s.to_string()).collect(),
@@ -498,7 +496,7 @@ fn fit_t_g(task: &crate::ocm::model::Task, p: &Params, conv: &Conventions) -> Re
 
 /// Tables 3 / 4: every printed covariance entry beside the model at the printed
 /// parameters, and the parameters that would reproduce the printed time-match matrix.
-pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<TableStudy<Value>, OcmError> {
+pub fn table_cov(pr: &OcmPrinted, plant: Plant) -> Result<TableStudy<Value>, OcmError> {
     let task = pursuit(plant, K_PRINTED);
     let conv = Conventions::default();
     let t = pr.cov(plant);
@@ -518,7 +516,7 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Tabl
     let mut sigma = vec![vec![0.0; n]; n];
     for e in &tm.entries {
         let [i, j] = e.ij;
-        let s = print_resolution(&e.printed, e.value);
+        let s = print_resolution(&e.printed);
         sigma[i][j] = s;
         sigma[j][i] = s;
     }
@@ -712,7 +710,6 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Tabl
         "fit_to_printed_time_match": {"params": subset.iter().zip(&fit.params).map(|(id, v)| json!({"name": id.name(&task), "value": v})).collect::<Vec<_>>(), "cost": fit.cost, "stop": fit.stop, "rank": rank},
         "headline": {"entries": rows.len(), "max_abs_deviation_at_printed_params": max_dev},
     });
-    let _ = reproduces;
     Ok(TableStudy {
         title: format!("{} — printed vs acoss", t.title),
         header: header.iter().map(|s| s.to_string()).collect(),
@@ -1378,10 +1375,8 @@ pub fn identifiability(pr: &OcmPrinted) -> Result<TableStudy<Value>, OcmError> {
     for plant in [Plant::Integrator, Plant::DoubleIntegrator] {
         let task = pursuit(plant, K_PRINTED);
         let (p, _) = printed_params(pr, plant, Which::Frequency);
-        let sol = solve(&task, &p, &conv)?;
         let om = input_frequencies(100.0);
         let (cov, fr) = crate::ocm::ident::exact_statistics(&task, &p, &conv, &om, (0.05, 0.05, 5.0, 0.1))?;
-        let _ = sol;
         let all = all_params(&task, &p);
         for what in [Match::Time, Match::Frequency, Match::Both] {
             for (label, free) in [

@@ -159,16 +159,10 @@ pub fn run(e: &Item<'_>, p: &OcmPreset, _ctx: &Ctx) -> anyhow::Result<Product> {
     let pr = printed()?;
     let internal = |x: acoss_analyses::ocm::model::OcmError| anyhow::anyhow!("{}: {x}", e.id);
     match *p {
-        OcmPreset::Params(plant) => table_product(
-            e.id,
-            e.reproduces,
-            ocm::table_params(&pr, plant, e.reproduces).map_err(internal)?,
-        ),
-        OcmPreset::Covariance(plant) => table_product(
-            e.id,
-            e.reproduces,
-            ocm::table_cov(&pr, plant, e.reproduces).map_err(internal)?,
-        ),
+        OcmPreset::Params(plant) => table_product(e.id, e.reproduces, ocm::table_params(&pr, plant).map_err(internal)?),
+        OcmPreset::Covariance(plant) => {
+            table_product(e.id, e.reproduces, ocm::table_cov(&pr, plant).map_err(internal)?)
+        }
         OcmPreset::DescribingFunction(plant) => figure_product(
             e.id,
             e.reproduces,
