@@ -21,6 +21,19 @@ fn printed_freq(plant: Plant) -> Params {
 
 const PLANTS: [Plant; 2] = [Plant::Integrator, Plant::DoubleIntegrator];
 
+/// Noise-free model statistics at `p` with the stated σ (5 % of √(X_ii X_jj), 5 % of G,
+/// 5°, 10 % of R) at the ten input frequencies.
+fn noise_free(
+    task: &acoss_analyses::ocm::model::Task,
+    p: &Params,
+    conv: &Conventions,
+) -> (
+    acoss_analyses::ocm::ident::CovarianceData,
+    acoss_analyses::ocm::ident::FrequencyData,
+) {
+    exact_statistics(task, p, conv, &input_frequencies(100.0), (0.05, 0.05, 5.0, 0.1)).unwrap()
+}
+
 #[test]
 fn command_filter_gives_the_printed_command_variances() {
     // Seed 001: θ_c/w = 1/(s² + 3s + 2.25), σ_w² = 13.5 → Var θ_c = 1.0, Var θ̇_c = 2.25, the
@@ -131,8 +144,7 @@ fn noise_free_round_trip_recovers_all_eight_parameters() {
         let task = pursuit(plant, 1.0);
         let conv = Conventions::default();
         let truth = printed_freq(plant);
-        let (cov, fr) =
-            exact_statistics(&task, &truth, &conv, &input_frequencies(100.0), (0.05, 0.05, 5.0, 0.1)).unwrap();
+        let (cov, fr) = noise_free(&task, &truth, &conv);
         let free = free_params(plant, &truth);
         assert_eq!(free.len(), 8);
         let start = offset_start(&truth, &free);
@@ -172,8 +184,7 @@ fn covariance_alone_identifies_only_a_subset_and_says_so() {
         let task = pursuit(plant, 1.0);
         let conv = Conventions::default();
         let truth = printed_freq(plant);
-        let (cov, _) =
-            exact_statistics(&task, &truth, &conv, &input_frequencies(100.0), (0.05, 0.05, 5.0, 0.1)).unwrap();
+        let (cov, _) = noise_free(&task, &truth, &conv);
         let free = free_params(plant, &truth);
         let at_truth = Problem {
             task: &task,
@@ -227,8 +238,7 @@ fn both_weights_free_leave_one_exact_null_direction() {
         let task = pursuit(plant, 1.0);
         let conv = Conventions::default();
         let truth = printed_freq(plant);
-        let (cov, fr) =
-            exact_statistics(&task, &truth, &conv, &input_frequencies(100.0), (0.05, 0.05, 5.0, 0.1)).unwrap();
+        let (cov, fr) = noise_free(&task, &truth, &conv);
         let all = all_params(&task, &truth);
         assert_eq!(all.len(), 9);
         assert!(all.contains(&ParamId::Q(0)));

@@ -30,7 +30,7 @@ use super::ident::{CovarianceData, FrequencyData};
 use super::model::{OcmError, Solution, Task};
 use crate::linalg::c64;
 use crate::linalg::expm::expm;
-use crate::lti::discretize::van_loan;
+use crate::lti::discretize::{van_loan, zoh};
 use crate::random::normal_pair;
 use faer::Mat;
 use rand::SeedableRng;
@@ -91,28 +91,6 @@ fn chol_like(q: &Mat<f64>) -> Result<Mat<f64>, OcmError> {
     let u = e.U();
     let s = e.S();
     Ok(Mat::from_fn(n, n, |i, j| u[(i, j)] * s[j].max(0.0).sqrt()))
-}
-
-fn integral_expm(a: &Mat<f64>, dt: f64) -> Result<(Mat<f64>, Mat<f64>), OcmError> {
-    // [[A, I],[0, 0]] dt → e^{A dt} and ∫_0^dt e^{As} ds.
-    let n = a.nrows();
-    let big = Mat::from_fn(2 * n, 2 * n, |i, j| {
-        if i < n && j < n {
-            a[(i, j)] * dt
-        } else if i < n && j == i + n {
-            dt
-        } else {
-            0.0
-        }
-    });
-    let e = expm(&big).map_err(|source| OcmError::Linalg {
-        what: "discretisation",
-        source,
-    })?;
-    Ok((
-        Mat::from_fn(n, n, |i, j| e[(i, j)]),
-        Mat::from_fn(n, n, |i, j| e[(i, n + j)]),
-    ))
 }
 
 enum Command<'a> {
@@ -347,8 +325,7 @@ fn discretise(task: &Task, sol: &Solution, dt: f64, d: usize, with_command_noise
     let nc = task.n_c();
     let u0 = task.u0();
     let la = |what: &'static str| move |source| OcmError::Linalg { what, source };
-    let (phi, int) = integral_expm(&sol.a_e, dt)?;
-    let gam = &int * &sol.b_e;
+    let (phi, gam) = zoh(&sol.a_e, &sol.b_e, dt).map_err(la("discretisation"))?;
     let wc = &task.d_c * &task.w_c * task.d_c.transpose();
     let gu = Mat::from_fn(m, m, |i, j| sol.b_e[(u0 + i, j)]);
     let vm = Mat::from_fn(m, m, |i, j| if i == j { sol.v_m[i] } else { 0.0 });
@@ -365,7 +342,8 @@ fn discretise(task: &Task, sol: &Solution, dt: f64, d: usize, with_command_noise
     let qd = van_loan(&sol.a_e, &w, dt).map_err(la("discrete noise covariance"))?;
     let noise = chol_like(&qd)?;
     let af = &sol.a_e - &sol.k_f * &task.c_obs;
-    let (phi_f, gam_f) = integral_expm(&af, dt)?;
+    // The filter's inputs (B u_c + K_f y) held over a step: Γ_f = ∫₀^Δt e^{(A−K_fC)s} ds.
+    let (phi_f, gam_f) = zoh(&af, &Mat::<f64>::identity(n, n), dt).map_err(la("discretisation of the filter"))?;
     let tau = d as f64 * dt;
     let e_tau = expm(&(&sol.a_e * tau)).map_err(la("e^{Aτ}"))?;
     // e^{A(d−1)Δt}Γ, the oldest term of the predictor sum.

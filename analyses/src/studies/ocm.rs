@@ -719,10 +719,6 @@ pub fn table_cov(pr: &OcmPrinted, plant: Plant) -> Result<TableStudy<Value>, Ocm
     })
 }
 
-fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    (0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect()
-}
-
 fn db(x: f64) -> f64 {
     10.0 * x.log10()
 }
@@ -735,7 +731,7 @@ pub fn figure_df(pr: &OcmPrinted, plant: Plant, reproduces: &str) -> Result<Figu
     let conv = Conventions::default();
     let (p_time, _) = printed_params(pr, plant, Which::Time);
     let (p_freq, _) = printed_params(pr, plant, Which::Frequency);
-    let grid = log_grid(0.2, 20.0, 241);
+    let grid = crate::freq::log_grid(0.2, 20.0, 241);
     let sol_t = solve(&task, &p_time, &conv)?;
     let sol_f = solve(&task, &p_freq, &conv)?;
     let dt = describing_function(&task, &sol_t, &grid);

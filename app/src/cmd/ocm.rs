@@ -35,21 +35,8 @@ fn task_err(src: &str) -> impl Fn(OcmError) -> anyhow::Error + '_ {
     move |e| anyhow::Error::new(BadInput(format!("{src}: {e}")))
 }
 
-fn stem_ok(name: &str) -> bool {
-    !name.is_empty()
-        && !name.starts_with('.')
-        && name
-            .chars()
-            .all(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | '.'))
-}
-
 fn identify(a: OcmIdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
-    let name = a.out.name.clone().unwrap_or_else(|| "ocm-identify".into());
-    if !stem_ok(&name) {
-        return bad_input(format!(
-            "option --name = \"{name}\": a file stem of letters, digits, '-', '_' and '.' (not starting with '.')"
-        ));
-    }
+    let super::verbs::Dest { dir, name } = super::verbs::dest(&a.out, "ocm-identify")?;
     if a.covariance.is_none() && a.describing_function.is_none() {
         return bad_input("acoss ocm identify: give --covariance, --describing-function or both");
     }
@@ -109,8 +96,8 @@ fn identify(a: OcmIdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         ("fit", st.record["stop"].as_str().unwrap_or("").to_string()),
     ];
     let toml_text = of::updated_task_toml(&text, &shown, &est, &prov).map_err(|e| BadInput(e.to_string()))?;
-    let mut files = outputs(&a.out.out, &figure_product(&name, "", st)?)?;
-    files.add(a.out.out.join(format!("{name}-task.toml")), toml_text.into_bytes());
+    let mut files = outputs(&dir, &figure_product(&name, "", st)?)?;
+    files.add(dir.join(format!("{name}-task.toml")), toml_text.into_bytes());
     for p in files.commit().map_err(crate::error::output_error)? {
         writeln!(out, "{}", p.display())?;
     }

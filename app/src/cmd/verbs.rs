@@ -31,12 +31,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The validated output place of a verb.
-struct Dest {
-    dir: PathBuf,
-    name: String,
+pub(crate) struct Dest {
+    pub(crate) dir: PathBuf,
+    pub(crate) name: String,
 }
 
-fn dest(o: &VerbOut, verb: &str) -> anyhow::Result<Dest> {
+/// The output directory and a validated file stem (`--name`, default `verb`).
+pub(crate) fn dest(o: &VerbOut, verb: &str) -> anyhow::Result<Dest> {
     let name = o.name.clone().unwrap_or_else(|| verb.to_string());
     let ok = !name.is_empty()
         && !name.starts_with('.')
