@@ -29,6 +29,7 @@ pub mod ident;
 pub mod likelihood;
 pub mod linalg;
 pub mod lti;
+pub mod mle;
 pub mod model;
 pub mod ocm;
 pub mod plot;

@@ -30,6 +30,56 @@ use super::exact::{ExpectedLikelihood, spd_inverse};
 use faer::Mat;
 use serde::Serialize;
 
+/// What [`two_step`] minimises: the expected likelihood of the exact analysis
+/// ([`ExpectedLikelihood`]) or the likelihood of a record ([`crate::mle`]).
+pub trait Criterion {
+    /// Number of parameters.
+    fn n_params(&self) -> usize;
+    /// Whether parameter `p` is a frequency $\omega_i^2$ (Step 1 treats those).
+    fn is_frequency(&self, p: usize) -> bool;
+    /// $J(\alpha)$ ($+\infty$ outside the domain).
+    fn value(&self, alpha: &[f64]) -> f64;
+    /// $J$, $\nabla J$ and (when asked) $\nabla^2 J$.
+    fn evaluate(&self, alpha: &[f64], hessian: bool) -> super::exact::Evaluation;
+    /// The scale $J_\text{scale}$ of the stopping rules.
+    fn scale(&self) -> f64;
+    /// $\partial J/\partial\alpha_p$ and $\partial^2J/\partial\alpha_p^2$ alone (Step 1); by default
+    /// from the full evaluation.
+    fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
+        let ev = self.evaluate(alpha, curvature);
+        (ev.gradient[p], ev.hessian.map_or(0.0, |h| h[(p, p)]))
+    }
+}
+
+impl Criterion for ExpectedLikelihood {
+    fn n_params(&self) -> usize {
+        self.params().len()
+    }
+    fn is_frequency(&self, p: usize) -> bool {
+        self.params()[p].kind == ParamKind::Omega2
+    }
+    fn value(&self, alpha: &[f64]) -> f64 {
+        ExpectedLikelihood::value(self, alpha)
+    }
+    fn evaluate(&self, alpha: &[f64], hessian: bool) -> super::exact::Evaluation {
+        ExpectedLikelihood::evaluate(self, alpha, hessian)
+    }
+    fn scale(&self) -> f64 {
+        ExpectedLikelihood::scale(self)
+    }
+}
+
+/// One iterate of [`two_step`], for the iteration timeline of a recording.
+#[derive(Debug, Clone, Serialize)]
+pub struct Iterate {
+    /// `gradient` (Step 1, 5-28) or `newton` (Step 2, 5-29).
+    pub stage: &'static str,
+    /// $J$ after the iteration.
+    pub value: f64,
+    /// $\alpha$ after the iteration.
+    pub alpha: Vec<f64>,
+}
+
 /// Options of [`two_step`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MinimizeOptions {
@@ -73,26 +123,25 @@ pub struct Minimum {
     pub nr_iterations: usize,
     /// Largest final scaled gradient $|g_p|/\sqrt{H_{pp}}$.
     pub scaled_gradient: f64,
+    /// Every iterate (the start first).
+    pub history: Vec<Iterate>,
 }
 
 /// Step 1 + Step 2 from `alpha0`.
-pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions) -> Result<Minimum, IdentError> {
+pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeOptions) -> Result<Minimum, IdentError> {
     let mut alpha = alpha0.to_vec();
     let value_start = lik.value(&alpha);
+    let mut history = vec![Iterate {
+        stage: "start",
+        value: value_start,
+        alpha: alpha.clone(),
+    }];
     let mut gradient_iterations = 0;
     // Step 1: modified gradient on each ω² separately.
     if opts.gradient_iters > 0 {
-        let freq: Vec<usize> = lik
-            .params()
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.kind == ParamKind::Omega2)
-            .map(|(i, _)| i)
-            .collect();
+        let freq: Vec<usize> = (0..lik.n_params()).filter(|&p| lik.is_frequency(p)).collect();
         for &p in &freq {
-            let ev = lik.evaluate(&alpha, true);
-            let h = ev.hessian.as_ref().expect("requested")[(p, p)];
-            let mut g_prev = ev.gradient[p];
+            let (mut g_prev, h) = lik.partial(&alpha, p, true);
             if g_prev == 0.0 {
                 continue;
             }
@@ -114,7 +163,7 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
                 if v < best.0 {
                     best = (v, trial);
                 }
-                let g = lik.evaluate(&alpha, false).gradient[p];
+                let g = lik.partial(&alpha, p, false).0;
                 eps *= if g * g_prev > 0.0 { 1.3 } else { 0.2 };
                 g_prev = g;
                 if g == 0.0 || (eps * g).abs() <= 1e-14 * alpha[p].abs() {
@@ -122,6 +171,11 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
                 }
             }
             alpha[p] = best.1;
+            history.push(Iterate {
+                stage: "gradient",
+                value: best.0,
+                alpha: alpha.clone(),
+            });
         }
     }
     // Step 2: Newton–Raphson on the whole vector.
@@ -160,8 +214,12 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
         // that no longer shrinks and no longer changes J.
         let stagnant =
             scaled_step < 1e-6 * j_scale.sqrt() && scaled_step >= 0.5 * prev_step && last_change <= 1e-14 * j_scale;
-        if scaled_step < opts.step_tol * j_scale.sqrt() || scaled_grad == 0.0 || stagnant {
-            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad);
+        // A step below 1e-12 of every parameter moves nothing but rounding.
+        let relative_step = (0..n)
+            .map(|p| step[p].abs() / alpha[p].abs().max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max);
+        if scaled_step < opts.step_tol * j_scale.sqrt() || scaled_grad == 0.0 || stagnant || relative_step < 1e-12 {
+            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
         }
         prev_step = scaled_step;
         // Backtracking: accept the first step that does not increase J.
@@ -170,18 +228,27 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
         for _ in 0..30 {
             let trial: Vec<f64> = (0..n).map(|p| alpha[p] + t * step[p]).collect();
             let v = lik.value(&trial);
-            if v.is_finite() && v <= value {
+            if v == value {
+                // The full Newton step changes J by nothing: at the minimum to rounding.
+                return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
+            }
+            if v.is_finite() && v < value {
                 alpha = trial;
                 last_change = value - v;
                 value = v;
                 accepted = true;
+                history.push(Iterate {
+                    stage: "newton",
+                    value,
+                    alpha: alpha.clone(),
+                });
                 break;
             }
             t *= 0.5;
         }
         if !accepted {
             // J cannot be decreased along the Newton direction: at the minimum to rounding.
-            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad);
+            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
         }
     }
     Err(IdentError::NoConvergence(format!(
@@ -190,14 +257,16 @@ pub fn two_step(lik: &ExpectedLikelihood, alpha0: &[f64], opts: &MinimizeOptions
     )))
 }
 
-fn finish(
-    lik: &ExpectedLikelihood,
+#[allow(clippy::too_many_arguments)]
+fn finish<C: Criterion + ?Sized>(
+    lik: &C,
     alpha: Vec<f64>,
     value: f64,
     value_start: f64,
     gradient_iterations: usize,
     nr_iterations: usize,
     scaled_gradient: f64,
+    history: Vec<Iterate>,
 ) -> Result<Minimum, IdentError> {
     let h = lik.evaluate(&alpha, true).hessian.expect("requested");
     let (inv, condition) = spd_inverse(&h)?;
@@ -211,5 +280,6 @@ fn finish(
         gradient_iterations,
         nr_iterations,
         scaled_gradient,
+        history,
     })
 }

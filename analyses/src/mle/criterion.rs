@@ -1,0 +1,667 @@
+//! The negative log likelihood of a record and its exact gradient.
+//!
+//! # Without the filter (output error, Section 5)
+//! The model's response $\hat y_k(\alpha)$ to the recorded input from rest, residuals
+//! $e_k = y_k - \hat y_k$ and
+//! $$I(\alpha) = \tfrac12\log\det R_d + \frac1{2N}\sum_k e_k^TR_d^{-1}e_k .$$
+//! The gradient is exact: the sensitivities $\psi_k = \partial\hat y_k/\partial\alpha$ come
+//! from per-mode sensitivity filters — the exactly sampled (ZOH) system
+//! $[\dot q;\ \dot\xi_0;\ \dot\xi_1] = [F, 0, 0;\ \partial_{a_0}F, F, 0;\ \partial_{a_1}F, 0, F]
+//! [q; \xi_0; \xi_1] + [g; 0; 0]\,d$ gives $\partial A/\partial a$ and $\partial B/\partial a$
+//! of the sampled mode without differencing, and the response $z_{il}$ to input $l$ alone
+//! gives $\partial\hat y/\partial b_{il}$. The Hessian is the one the report's Newton–Raphson
+//! (5-29) uses, $\frac1N\sum_k\psi_k^TR_d^{-1}\psi_k$ (the expected Hessian (5-22) at the
+//! minimum; its inverse over $N$ is the parameter covariance). Every $\psi$ column is
+//! a channel vector times a scalar signal, so the sums reduce to the Gram matrix of the
+//! scalar signals (one matrix product), whatever the number of outputs.
+//!
+//! # With the steady-state Kalman filter (innovations, Section 4, (4-6)..(4-7)′)
+//! Innovations $e_k = y_k - C\hat x_k - Du_k$ of the model's predictor
+//! $\hat x_{k+1} = A\hat x_k + Bu_k + Le_k$, and
+//! $$I(\alpha) = \tfrac12\log\det S + \frac1{2N}\sum_k e_k^TS^{-1}e_k\quad(4\text{-}6b)$$
+//! with $S$, $L$ of the filter for the assumed $W_d$, $R_d$ (process noise at the
+//! actuators). The gradient includes the filter's dependence on $\alpha$: differentiating
+//! the Riccati equation in its Joseph form (stationary in $L$ at the optimum),
+//! $$\partial P = \bar A\,\partial P\,\bar A^T + (\partial A - L\,\partial C)P\bar A^T
+//!   + \bar AP(\partial A - L\,\partial C)^T + \partial B\,W_dB^T + BW_d\,\partial B^T,\quad \bar A = A - LC,$$
+//! one Stein equation per parameter, then $\partial S$, $\partial L$ and the innovation
+//! sensitivities $\partial e_k$ by recursion. Hessian:
+//! $\frac1N\sum\partial e^TS^{-1}\partial e + \tfrac12\operatorname{tr}(S^{-1}\partial S\,S^{-1}\partial S)$.
+
+use super::experiment::{Experiment, sensed};
+use super::layout::{Layout, ModeValues, Slot};
+use super::MleError;
+use crate::ident::Structure;
+use crate::ident::exact::Evaluation;
+use crate::ident::minimize::Criterion;
+use crate::linalg::lyapunov::dlyap;
+use crate::lti::discretize::zoh;
+use crate::lti::lqg::kalman_steady;
+use crate::model::OutputKind;
+use faer::Mat;
+use faer::linalg::solvers::DenseSolveCore;
+
+/// The filter of the likelihood.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Filter {
+    /// No filter: output error (the report's Section 5 simplification).
+    None,
+    /// Steady-state Kalman filter assuming white process noise of intensity `w0` at the
+    /// actuators ($W_d = (w_0/T)I$).
+    Kalman {
+        /// Process-noise intensity the filter assumes.
+        w0: f64,
+    },
+}
+
+/// One sampled mode with its $a$-sensitivities: $A$, $B$ (unit modal force) and
+/// $\partial A/\partial a_j$, $\partial B/\partial a_j$.
+#[derive(Debug, Clone, Copy)]
+pub struct SampledMode {
+    /// $A$.
+    pub a: [[f64; 2]; 2],
+    /// $B$.
+    pub b: [f64; 2],
+    /// $\partial A/\partial a_0$, $\partial A/\partial a_1$.
+    pub da: [[[f64; 2]; 2]; 2],
+    /// $\partial B/\partial a_0$, $\partial B/\partial a_1$.
+    pub db: [[f64; 2]; 2],
+}
+
+/// Samples $\ddot q + a_1\dot q + a_0q = d$ at $T$ with its exact $a$-derivatives.
+pub fn sample_with_sensitivities(a0: f64, a1: f64, t: f64) -> Result<SampledMode, MleError> {
+    let mut f = Mat::<f64>::zeros(6, 6);
+    for blk in 0..3 {
+        f[(2 * blk, 2 * blk + 1)] = 1.0;
+        f[(2 * blk + 1, 2 * blk)] = -a0;
+        f[(2 * blk + 1, 2 * blk + 1)] = -a1;
+    }
+    // ∂F/∂a0 = [[0,0],[-1,0]], ∂F/∂a1 = [[0,0],[0,-1]] feed q into ξ0, ξ1.
+    f[(3, 0)] = -1.0;
+    f[(5, 1)] = -1.0;
+    let mut g = Mat::<f64>::zeros(6, 1);
+    g[(1, 0)] = 1.0;
+    let (ad, bd) = zoh(&f, &g, t)?;
+    let blk = |r: usize| [[ad[(r, 0)], ad[(r, 1)]], [ad[(r + 1, 0)], ad[(r + 1, 1)]]];
+    Ok(SampledMode {
+        a: blk(0),
+        b: [bd[(0, 0)], bd[(1, 0)]],
+        da: [blk(2), blk(4)],
+        db: [[bd[(2, 0)], bd[(3, 0)]], [bd[(4, 0)], bd[(5, 0)]]],
+    })
+}
+
+#[inline]
+fn step(a: &[[f64; 2]; 2], x: [f64; 2]) -> [f64; 2] {
+    [a[0][0] * x[0] + a[0][1] * x[1], a[1][0] * x[0] + a[1][1] * x[1]]
+}
+
+/// The likelihood of a record under an identification model.
+#[derive(Debug, Clone)]
+pub struct DataCriterion<'a> {
+    /// The parameterisation.
+    pub layout: Layout,
+    exp: &'a Experiment,
+    /// Diagonal of $R_d$ (per-sample measurement-noise variances).
+    pub r_d: Vec<f64>,
+    /// The filter.
+    pub filter: Filter,
+}
+
+/// A value, gradient and Hessian with the residual statistics of the point.
+#[derive(Debug, Clone)]
+pub struct DataEvaluation {
+    /// $I$, $\nabla I$, $\nabla^2I$ (Gauss–Newton form).
+    pub ev: Evaluation,
+    /// Residual variance per output, $\frac1N\sum e_{kj}^2$.
+    pub residual_var: Vec<f64>,
+}
+
+impl<'a> DataCriterion<'a> {
+    /// Sets up the criterion; `r_d` holds one variance per output.
+    pub fn new(layout: Layout, exp: &'a Experiment, r_d: Vec<f64>, filter: Filter) -> Result<Self, MleError> {
+        if layout.n_in != exp.n_in || layout.n_out != exp.n_out {
+            return Err(MleError::InvalidModel(format!(
+                "the identification model has {} inputs and {} outputs, the record {} and {}",
+                layout.n_in, layout.n_out, exp.n_in, exp.n_out
+            )));
+        }
+        if r_d.len() != exp.n_out || r_d.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(MleError::option("r0", r_d.first().copied().unwrap_or(0.0), "the measurement-noise variance must be finite and > 0"));
+        }
+        if let Filter::Kalman { w0 } = filter
+            && !(w0.is_finite() && w0 >= 0.0)
+        {
+            return Err(MleError::option("w0", w0, "must be finite and ≥ 0"));
+        }
+        Ok(DataCriterion { layout, exp, r_d, filter })
+    }
+
+    /// The record.
+    pub fn experiment(&self) -> &Experiment {
+        self.exp
+    }
+
+    fn n(&self) -> usize {
+        self.exp.n_samples()
+    }
+
+    fn log_det_r(&self) -> f64 {
+        self.r_d.iter().map(|r| r.ln()).sum::<f64>() * 0.5
+    }
+
+    /// Residuals of the model at `alpha` (output error or innovations), row-major.
+    pub fn residuals(&self, alpha: &[f64]) -> Result<Vec<f64>, MleError> {
+        let v = self.layout.values(alpha);
+        match self.filter {
+            Filter::None => self.oe_residuals(&v),
+            Filter::Kalman { .. } => Ok(self.kalman(alpha, false)?.1),
+        }
+    }
+
+    fn oe_residuals(&self, v: &[ModeValues]) -> Result<Vec<f64>, MleError> {
+        let (n, ni, no) = (self.n(), self.exp.n_in, self.exp.n_out);
+        let t = self.exp.sample_time_s;
+        let kind = self.exp.output;
+        let mut e = self.exp.y.clone();
+        for m in v {
+            let s = sample_with_sensitivities(m.a0, m.a1, t)?;
+            let mut q = [0.0; 2];
+            for k in 0..n {
+                let uk = &self.exp.u[k * ni..(k + 1) * ni];
+                let d: f64 = m.b.iter().zip(uk).map(|(b, u)| b * u).sum();
+                let h = sensed(kind, m.a0, m.a1, q, d);
+                let row = &mut e[k * no..(k + 1) * no];
+                for (r, c) in row.iter_mut().zip(&m.c) {
+                    *r -= c * h;
+                }
+                let aq = step(&s.a, q);
+                q = [aq[0] + s.b[0] * d, aq[1] + s.b[1] * d];
+            }
+        }
+        Ok(e)
+    }
+
+    fn weighted_mean_square(&self, e: &[f64], w: &[f64]) -> f64 {
+        let no = self.exp.n_out;
+        let mut acc = 0.0;
+        for row in e.chunks_exact(no) {
+            for (x, wj) in row.iter().zip(w) {
+                acc += x * x * wj;
+            }
+        }
+        acc / self.n() as f64
+    }
+
+    /// Value, gradient, Gauss–Newton Hessian and residual variances at `alpha`.
+    pub fn evaluate_full(&self, alpha: &[f64]) -> Result<DataEvaluation, MleError> {
+        match self.filter {
+            Filter::None => self.oe_evaluate(alpha),
+            Filter::Kalman { .. } => self.kalman(alpha, true).map(|x| x.0),
+        }
+    }
+
+    fn oe_evaluate(&self, alpha: &[f64]) -> Result<DataEvaluation, MleError> {
+        let lay = &self.layout;
+        let v = lay.values(alpha);
+        let (n, ni, no) = (self.n(), self.exp.n_in, self.exp.n_out);
+        let t = self.exp.sample_time_s;
+        let kind = self.exp.output;
+        let ilas = lay.structure == Structure::Ilas;
+        // Signals needed per mode: s0 always; sa0/sa1 if free; sb_l if a b of the mode is free.
+        let nm = v.len();
+        let mut need_a = vec![[false; 2]; nm];
+        let mut need_b = vec![false; nm];
+        for s in &lay.slots {
+            match *s {
+                Slot::A0(k) => need_a[k][0] = true,
+                Slot::A1(k) => need_a[k][1] = true,
+                Slot::B(k, _) => need_b[k] = true,
+                Slot::C(..) => {}
+            }
+        }
+        // Column index of each signal.
+        let mut idx_s0 = vec![0; nm];
+        let mut idx_a = vec![[usize::MAX; 2]; nm];
+        let mut idx_b = vec![usize::MAX; nm];
+        let mut ns = 0;
+        for k in 0..nm {
+            idx_s0[k] = ns;
+            ns += 1;
+            for j in 0..2 {
+                if need_a[k][j] {
+                    idx_a[k][j] = ns;
+                    ns += 1;
+                }
+            }
+            if need_b[k] {
+                idx_b[k] = ns;
+                ns += ni;
+            }
+        }
+        let mut sig = Mat::<f64>::zeros(n, ns);
+        let mut e = Mat::<f64>::from_fn(n, no, |k, j| self.exp.y[k * no + j]);
+        for (k, m) in v.iter().enumerate() {
+            let s = sample_with_sensitivities(m.a0, m.a1, t)?;
+            let (mut q, mut x0, mut x1) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+            let mut z = vec![[0.0f64; 2]; if need_b[k] { ni } else { 0 }];
+            for i in 0..n {
+                let uk = &self.exp.u[i * ni..(i + 1) * ni];
+                let d: f64 = m.b.iter().zip(uk).map(|(b, u)| b * u).sum();
+                let h = sensed(kind, m.a0, m.a1, q, d);
+                sig[(i, idx_s0[k])] = h;
+                for j in 0..no {
+                    e[(i, j)] -= m.c[j] * h;
+                }
+                let accel = kind == OutputKind::Acceleration;
+                if need_a[k][0] {
+                    sig[(i, idx_a[k][0])] = sensed(kind, m.a0, m.a1, x0, 0.0) - if accel { q[0] } else { 0.0 };
+                }
+                if need_a[k][1] {
+                    sig[(i, idx_a[k][1])] = sensed(kind, m.a0, m.a1, x1, 0.0) - if accel { q[1] } else { 0.0 };
+                }
+                for (l, zl) in z.iter_mut().enumerate() {
+                    sig[(i, idx_b[k] + l)] = sensed(kind, m.a0, m.a1, *zl, uk[l]);
+                    let az = step(&s.a, *zl);
+                    *zl = [az[0] + s.b[0] * uk[l], az[1] + s.b[1] * uk[l]];
+                }
+                let (aq, a0q, a1q) = (step(&s.a, q), step(&s.da[0], q), step(&s.da[1], q));
+                let (ax0, ax1) = (step(&s.a, x0), step(&s.a, x1));
+                x0 = [ax0[0] + a0q[0] + s.db[0][0] * d, ax0[1] + a0q[1] + s.db[0][1] * d];
+                x1 = [ax1[0] + a1q[0] + s.db[1][0] * d, ax1[1] + a1q[1] + s.db[1][1] * d];
+                q = [aq[0] + s.b[0] * d, aq[1] + s.b[1] * d];
+            }
+        }
+        let gram = sig.transpose() * &sig;
+        let cross = sig.transpose() * &e;
+        let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
+        // ψ columns: (signal, channel vector).
+        let unit = |j: usize| (0..no).map(|m| if m == j { 1.0 } else { 0.0 }).collect::<Vec<f64>>();
+        let cols: Vec<Vec<(usize, Vec<f64>)>> = lay
+            .slots
+            .iter()
+            .map(|s| match *s {
+                Slot::A0(k) => vec![(idx_a[k][0], v[k].c.clone())],
+                Slot::A1(k) => vec![(idx_a[k][1], v[k].c.clone())],
+                Slot::B(k, l) => {
+                    let mut c = vec![(idx_b[k] + l, v[k].c.clone())];
+                    if ilas {
+                        c.push((idx_s0[k], unit(l)));
+                    }
+                    c
+                }
+                Slot::C(k, j) => vec![(idx_s0[k], unit(j))],
+            })
+            .collect();
+        let np = cols.len();
+        let nf = n as f64;
+        let wdot = |a: &[f64], b: &[f64]| a.iter().zip(b).zip(&rinv).map(|((x, y), w)| x * y * w).sum::<f64>();
+        let mut h = Mat::<f64>::zeros(np, np);
+        for p in 0..np {
+            for q in p..np {
+                let mut acc = 0.0;
+                for (tp, vp) in &cols[p] {
+                    for (tq, vq) in &cols[q] {
+                        acc += wdot(vp, vq) * gram[(*tp, *tq)];
+                    }
+                }
+                h[(p, q)] = acc / nf;
+                h[(q, p)] = acc / nf;
+            }
+        }
+        let gradient: Vec<f64> = cols
+            .iter()
+            .map(|c| {
+                -c.iter()
+                    .map(|(t, vv)| (0..no).map(|j| vv[j] * rinv[j] * cross[(*t, j)]).sum::<f64>())
+                    .sum::<f64>()
+                    / nf
+            })
+            .collect();
+        let residual_var: Vec<f64> = (0..no).map(|j| (0..n).map(|i| e[(i, j)].powi(2)).sum::<f64>() / nf).collect();
+        let value = self.log_det_r() + 0.5 * residual_var.iter().zip(&rinv).map(|(a, b)| a * b).sum::<f64>();
+        Ok(DataEvaluation {
+            ev: Evaluation {
+                value,
+                gradient,
+                hessian: Some(h),
+            },
+            residual_var,
+        })
+    }
+
+    /// The dense state-space model at `v` and the derivative of (A, B, C, D) per free slot.
+    #[allow(clippy::type_complexity)]
+    fn dense(&self, v: &[ModeValues]) -> Result<([Mat<f64>; 4], Vec<[Mat<f64>; 4]>), MleError> {
+        let lay = &self.layout;
+        let (ni, no, nm) = (lay.n_in, lay.n_out, v.len());
+        let ns = 2 * nm;
+        let t = self.exp.sample_time_s;
+        let kind = self.exp.output;
+        let hrow = |m: &ModeValues| match kind {
+            OutputKind::Position => [1.0, 0.0],
+            OutputKind::Rate => [0.0, 1.0],
+            OutputKind::Acceleration => [-m.a0, -m.a1],
+        };
+        let accel = kind == OutputKind::Acceleration;
+        let mut a = Mat::<f64>::zeros(ns, ns);
+        let mut b = Mat::<f64>::zeros(ns, ni);
+        let mut c = Mat::<f64>::zeros(no, ns);
+        let mut d = Mat::<f64>::zeros(no, ni);
+        let mut sm = Vec::with_capacity(nm);
+        for (k, m) in v.iter().enumerate() {
+            let s = sample_with_sensitivities(m.a0, m.a1, t)?;
+            let hr = hrow(m);
+            for i in 0..2 {
+                for j in 0..2 {
+                    a[(2 * k + i, 2 * k + j)] = s.a[i][j];
+                }
+                for l in 0..ni {
+                    b[(2 * k + i, l)] = s.b[i] * m.b[l];
+                }
+                for r in 0..no {
+                    c[(r, 2 * k + i)] = m.c[r] * hr[i];
+                }
+            }
+            if accel {
+                for r in 0..no {
+                    for l in 0..ni {
+                        d[(r, l)] += m.c[r] * m.b[l];
+                    }
+                }
+            }
+            sm.push(s);
+        }
+        let ilas = lay.structure == Structure::Ilas;
+        let derivs = lay
+            .slots
+            .iter()
+            .map(|s| {
+                let mut da = Mat::<f64>::zeros(ns, ns);
+                let mut db = Mat::<f64>::zeros(ns, ni);
+                let mut dc = Mat::<f64>::zeros(no, ns);
+                let mut dd = Mat::<f64>::zeros(no, ni);
+                match *s {
+                    Slot::A0(k) | Slot::A1(k) => {
+                        let j = usize::from(matches!(s, Slot::A1(_)));
+                        let m = &v[k];
+                        for r in 0..2 {
+                            for cc in 0..2 {
+                                da[(2 * k + r, 2 * k + cc)] = sm[k].da[j][r][cc];
+                            }
+                            for l in 0..ni {
+                                db[(2 * k + r, l)] = sm[k].db[j][r] * m.b[l];
+                            }
+                        }
+                        if accel {
+                            for r in 0..no {
+                                dc[(r, 2 * k + j)] = -m.c[r];
+                            }
+                        }
+                    }
+                    Slot::B(k, l) => {
+                        let m = &v[k];
+                        for r in 0..2 {
+                            db[(2 * k + r, l)] = sm[k].b[r];
+                        }
+                        if accel {
+                            for r in 0..no {
+                                dd[(r, l)] += m.c[r];
+                            }
+                        }
+                        if ilas {
+                            let hr = hrow(m);
+                            for i in 0..2 {
+                                dc[(l, 2 * k + i)] = hr[i];
+                            }
+                            if accel {
+                                for ll in 0..ni {
+                                    dd[(l, ll)] += m.b[ll];
+                                }
+                            }
+                        }
+                    }
+                    Slot::C(k, j) => {
+                        let m = &v[k];
+                        let hr = hrow(m);
+                        for i in 0..2 {
+                            dc[(j, 2 * k + i)] = hr[i];
+                        }
+                        if accel {
+                            for l in 0..ni {
+                                dd[(j, l)] += m.b[l];
+                            }
+                        }
+                    }
+                }
+                [da, db, dc, dd]
+            })
+            .collect();
+        Ok(([a, b, c, d], derivs))
+    }
+
+    /// The Kalman-filter likelihood (value only, or with gradient and Hessian) and the
+    /// innovations.
+    fn kalman(&self, alpha: &[f64], derivatives: bool) -> Result<(DataEvaluation, Vec<f64>), MleError> {
+        let Filter::Kalman { w0 } = self.filter else {
+            unreachable!("kalman() with the output-error criterion")
+        };
+        let v = self.layout.values(alpha);
+        let ([a, b, c, d], derivs) = self.dense(&v)?;
+        let (n, ni, no, ns) = (self.n(), self.exp.n_in, self.exp.n_out, a.nrows());
+        let t = self.exp.sample_time_s;
+        let wd = Mat::<f64>::identity(ni, ni) * (w0 / t);
+        let rd = Mat::<f64>::from_fn(no, no, |i, j| if i == j { self.r_d[i] } else { 0.0 });
+        let kf = kalman_steady(&a, &b, &c, &wd, &rd)?;
+        let (p, s, l, abar) = (&kf.sigma, &kf.s, &kf.predictor_gain, &kf.closed_loop);
+        let llt = s
+            .llt(faer::Side::Lower)
+            .map_err(|_| MleError::InvalidModel("the innovation covariance S is not positive definite".into()))?;
+        let sinv = llt.inverse();
+        let log_det: f64 = (0..no).map(|i| llt.L()[(i, i)].ln()).sum();
+        let np = if derivatives { derivs.len() } else { 0 };
+        // Filter derivatives.
+        let mut ds = Vec::with_capacity(np);
+        let mut dl = Vec::with_capacity(np);
+        for [da, db, dc, _] in derivs.iter().take(np) {
+            let dabar = da - l * dc;
+            let m = &dabar * p * abar.transpose() + abar * p * dabar.transpose() + db * &wd * b.transpose() + &b * &wd * db.transpose();
+            let dp = dlyap(abar, &m)?;
+            let dsp = dc * p * c.transpose() + &c * &dp * c.transpose() + &c * p * dc.transpose();
+            let dlp = (da * p * c.transpose() + &a * &dp * c.transpose() + &a * p * dc.transpose() - l * &dsp) * &sinv;
+            ds.push(dsp);
+            dl.push(dlp);
+        }
+        let mut xh = vec![0.0; ns];
+        let mut xi = vec![vec![0.0; ns]; np];
+        let mut de = vec![vec![0.0; no]; np];
+        let mut innov = Vec::with_capacity(n * no);
+        let mut e = vec![0.0; no];
+        let mut ee = Mat::<f64>::zeros(no, no);
+        let mut g1 = vec![0.0; np];
+        let mut hgn = Mat::<f64>::zeros(np, np);
+        let mut sde = vec![vec![0.0; no]; np];
+        let mut xn = vec![0.0; ns];
+        for k in 0..n {
+            let uk = &self.exp.u[k * ni..(k + 1) * ni];
+            let yk = &self.exp.y[k * no..(k + 1) * no];
+            for r in 0..no {
+                let mut x = yk[r];
+                for j in 0..ns {
+                    x -= c[(r, j)] * xh[j];
+                }
+                for j in 0..ni {
+                    x -= d[(r, j)] * uk[j];
+                }
+                e[r] = x;
+            }
+            innov.extend_from_slice(&e);
+            for r in 0..no {
+                for q in 0..no {
+                    ee[(r, q)] += e[r] * e[q];
+                }
+            }
+            if np > 0 {
+                // ∂e = −C ξ − dC x̂ − dD u
+                for (pi, [_, _, dc, dd]) in derivs.iter().enumerate() {
+                    for r in 0..no {
+                        let mut x = 0.0;
+                        for j in 0..ns {
+                            x -= c[(r, j)] * xi[pi][j] + dc[(r, j)] * xh[j];
+                        }
+                        for j in 0..ni {
+                            x -= dd[(r, j)] * uk[j];
+                        }
+                        de[pi][r] = x;
+                    }
+                    for r in 0..no {
+                        sde[pi][r] = (0..no).map(|q| sinv[(r, q)] * de[pi][q]).sum();
+                    }
+                    g1[pi] += (0..no).map(|r| sde[pi][r] * e[r]).sum::<f64>();
+                }
+                for p1 in 0..np {
+                    for p2 in p1..np {
+                        hgn[(p1, p2)] += (0..no).map(|r| sde[p1][r] * de[p2][r]).sum::<f64>();
+                    }
+                }
+                // ξ' = A ξ + dA x̂ + dB u + dL e + L ∂e
+                for (pi, [da, db, _, _]) in derivs.iter().enumerate() {
+                    for r in 0..ns {
+                        let mut x = 0.0;
+                        for j in 0..ns {
+                            x += a[(r, j)] * xi[pi][j] + da[(r, j)] * xh[j];
+                        }
+                        for j in 0..ni {
+                            x += db[(r, j)] * uk[j];
+                        }
+                        for j in 0..no {
+                            x += dl[pi][(r, j)] * e[j] + l[(r, j)] * de[pi][j];
+                        }
+                        xn[r] = x;
+                    }
+                    xi[pi].copy_from_slice(&xn);
+                }
+            }
+            for r in 0..ns {
+                let mut x = 0.0;
+                for j in 0..ns {
+                    x += a[(r, j)] * xh[j];
+                }
+                for j in 0..ni {
+                    x += b[(r, j)] * uk[j];
+                }
+                for j in 0..no {
+                    x += l[(r, j)] * e[j];
+                }
+                xn[r] = x;
+            }
+            xh.copy_from_slice(&xn);
+        }
+        let nf = n as f64;
+        let ee = ee * (1.0 / nf);
+        let tr = |m: &Mat<f64>| (0..m.nrows()).map(|i| m[(i, i)]).sum::<f64>();
+        let value = log_det + 0.5 * tr(&(&sinv * &ee));
+        let mut gradient = vec![0.0; np];
+        let mut h = Mat::<f64>::zeros(np, np);
+        let sds: Vec<Mat<f64>> = ds.iter().map(|x| &sinv * x).collect();
+        for p1 in 0..np {
+            gradient[p1] = 0.5 * tr(&sds[p1]) + g1[p1] / nf - 0.5 * tr(&(&sds[p1] * &sinv * &ee));
+            for p2 in p1..np {
+                let x = hgn[(p1, p2)] / nf + 0.5 * tr(&(&sds[p1] * &sds[p2]));
+                h[(p1, p2)] = x;
+                h[(p2, p1)] = x;
+            }
+        }
+        let residual_var = (0..no).map(|j| ee[(j, j)]).collect();
+        Ok((
+            DataEvaluation {
+                ev: Evaluation {
+                    value,
+                    gradient,
+                    hessian: derivatives.then_some(h),
+                },
+                residual_var,
+            },
+            innov,
+        ))
+    }
+
+    /// The scale of $I$: $\frac1{2N}\sum y^TR_d^{-1}y$ (the zero model's misfit).
+    pub fn signal_scale(&self) -> f64 {
+        let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
+        0.5 * self.weighted_mean_square(&self.exp.y, &rinv)
+    }
+
+    /// $I$ at `alpha` ($+\infty$ outside the domain or where the filter fails).
+    pub fn value_at(&self, alpha: &[f64]) -> f64 {
+        if !self.layout.in_domain(alpha) {
+            return f64::INFINITY;
+        }
+        match self.filter {
+            Filter::None => {
+                let v = self.layout.values(alpha);
+                match self.oe_residuals(&v) {
+                    Ok(e) => {
+                        let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
+                        let x = self.log_det_r() + 0.5 * self.weighted_mean_square(&e, &rinv);
+                        if x.is_finite() { x } else { f64::INFINITY }
+                    }
+                    Err(_) => f64::INFINITY,
+                }
+            }
+            Filter::Kalman { .. } => self
+                .kalman(alpha, false)
+                .map(|x| x.0.ev.value)
+                .ok()
+                .filter(|x| x.is_finite())
+                .unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
+impl Criterion for DataCriterion<'_> {
+    fn n_params(&self) -> usize {
+        self.layout.n_params()
+    }
+    fn is_frequency(&self, p: usize) -> bool {
+        matches!(self.layout.slots[p], Slot::A0(_))
+    }
+    fn value(&self, alpha: &[f64]) -> f64 {
+        self.value_at(alpha)
+    }
+    fn evaluate(&self, alpha: &[f64], hessian: bool) -> Evaluation {
+        let np = alpha.len();
+        match self.evaluate_full(alpha) {
+            Ok(mut d) if self.layout.in_domain(alpha) => {
+                if !hessian {
+                    d.ev.hessian = None;
+                }
+                d.ev
+            }
+            _ => Evaluation {
+                value: f64::INFINITY,
+                gradient: vec![0.0; np],
+                hessian: hessian.then(|| Mat::<f64>::identity(np, np)),
+            },
+        }
+    }
+    /// $1/N$: the stopping rules then measure steps in units of the parameters'
+    /// standard deviations ($|\Delta\alpha_p|\sqrt{H_{pp}}\sqrt N$).
+    fn scale(&self) -> f64 {
+        1.0 / self.n() as f64
+    }
+    fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
+        if !self.layout.in_domain(alpha) {
+            return (0.0, 0.0);
+        }
+        // Only parameter p's sensitivity filter: a layout with that slot alone.
+        let mut one = self.clone();
+        one.layout.base = self.layout.values(alpha);
+        one.layout.slots = vec![self.layout.slots[p]];
+        one.layout.ids = vec![self.layout.ids[p]];
+        match one.evaluate_full(&[alpha[p]]) {
+            Ok(d) => (d.ev.gradient[0], if curvature { d.ev.hessian.map_or(0.0, |h| h[(0, 0)]) } else { 0.0 }),
+            Err(_) => (0.0, 0.0),
+        }
+    }
+}

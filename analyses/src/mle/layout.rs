@@ -1,0 +1,211 @@
+//! The identified parameters: per mode $\omega_i^2$, $2\zeta_i\omega_i$ and the influence
+//! coefficients in the report's three structures (Cases 1–3 of "Exact Identification
+//! Analysis Software", (5-26a)): the SISO product $c_ib_i$, the ILAS $b_i$ ($c_i = b_i$), or
+//! non-ILAS $b_i$ and $c_i$ with the element of largest share eliminated (held at its
+//! starting value, (5-41)), exactly as [`crate::ident::exact`] does.
+
+use super::MleError;
+use crate::ident::approx::choose_elimination;
+use crate::ident::exact::{FreeKind, ParamId};
+use crate::ident::{ParamKind, Structure};
+use crate::model::{ModalModel, Mode};
+
+/// Values of one mode of the identification model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeValues {
+    /// Mode id.
+    pub id: u32,
+    /// $a_0 = \omega^2$.
+    pub a0: f64,
+    /// $a_1 = 2\zeta\omega$.
+    pub a1: f64,
+    /// $b$ (SISO: 1).
+    pub b: Vec<f64>,
+    /// $c$ (ILAS: $b$; SISO: $c_ib_i$).
+    pub c: Vec<f64>,
+}
+
+/// Where a parameter lives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    /// $a_0$ of mode `k` (index in the model's mode list).
+    A0(usize),
+    /// $a_1$ of mode `k`.
+    A1(usize),
+    /// $b_l$ of mode `k` (ILAS: also $c_l$).
+    B(usize, usize),
+    /// $c_m$ of mode `k` (SISO: the product $cb$).
+    C(usize, usize),
+}
+
+/// The parameterisation of an identification model.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// Structure (Case 1–3).
+    pub structure: Structure,
+    /// Inputs.
+    pub n_in: usize,
+    /// Outputs.
+    pub n_out: usize,
+    /// The starting (and fixed) values of every mode.
+    pub base: Vec<ModeValues>,
+    /// The free parameters, in order.
+    pub slots: Vec<Slot>,
+    /// Their ids.
+    pub ids: Vec<ParamId>,
+    /// The model the layout came from (channels, labels, provenance).
+    pub source: ModalModel,
+}
+
+impl Layout {
+    /// The parameters of `model` (its values are the start), those of kinds in `free`
+    /// (all when `None`), of the modes `modes` (all when `None`).
+    pub fn new(model: &ModalModel, free: Option<&[FreeKind]>, modes: Option<&[u32]>) -> Result<Self, MleError> {
+        if model.modes.is_empty() {
+            return Err(MleError::InvalidModel("the identification model has no modes".into()));
+        }
+        let structure = Structure::of(model);
+        let (n_in, n_out) = (model.n_inputs(), model.n_outputs());
+        let is_free = |k: FreeKind| free.is_none_or(|f| f.contains(&k));
+        let mut base = Vec::new();
+        let mut slots = Vec::new();
+        let mut ids = Vec::new();
+        for (k, m) in model.modes.iter().enumerate() {
+            if !(m.omega_rad_per_s > 0.0 && m.zeta > 0.0) {
+                return Err(MleError::InvalidModel(format!(
+                    "mode {}: ω = {} rad/s, ζ = {}: an identified mode needs ω > 0 and ζ > 0 (start a rigid-body mode at a small ω and ζ)",
+                    m.id, m.omega_rad_per_s, m.zeta
+                )));
+            }
+            let (b, c) = match structure {
+                Structure::Siso => (vec![1.0], vec![m.c[0] * m.b[0]]),
+                Structure::Ilas => (m.b.clone(), m.b.clone()),
+                Structure::NonIlas => (m.b.clone(), m.c.clone()),
+            };
+            base.push(ModeValues {
+                id: m.id,
+                a0: m.omega_rad_per_s.powi(2),
+                a1: m.two_zeta_omega(),
+                b,
+                c,
+            });
+            if modes.is_some_and(|ids| !ids.contains(&m.id)) {
+                continue;
+            }
+            let mut push = |s: Slot, kind: ParamKind| {
+                slots.push(s);
+                ids.push(ParamId { mode: m.id, kind });
+            };
+            if is_free(FreeKind::Omega2) {
+                push(Slot::A0(k), ParamKind::Omega2);
+            }
+            if is_free(FreeKind::TwoZetaOmega) {
+                push(Slot::A1(k), ParamKind::TwoZetaOmega);
+            }
+            if is_free(FreeKind::Influence) {
+                match structure {
+                    Structure::Siso => push(Slot::C(k, 0), ParamKind::Cb),
+                    Structure::Ilas => (0..n_in).for_each(|l| push(Slot::B(k, l), ParamKind::B(l))),
+                    Structure::NonIlas => {
+                        let elim = choose_elimination(&m.b, &m.c).kind;
+                        for l in 0..n_in {
+                            if elim != ParamKind::B(l) {
+                                push(Slot::B(k, l), ParamKind::B(l));
+                            }
+                        }
+                        for j in 0..n_out {
+                            if elim != ParamKind::C(j) {
+                                push(Slot::C(k, j), ParamKind::C(j));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if slots.is_empty() {
+            return Err(MleError::InvalidModel("no parameter is free (check --free and --modes)".into()));
+        }
+        Ok(Layout {
+            structure,
+            n_in,
+            n_out,
+            base,
+            slots,
+            ids,
+            source: model.clone(),
+        })
+    }
+
+    /// Number of free parameters.
+    pub fn n_params(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// The starting values of the free parameters.
+    pub fn start(&self) -> Vec<f64> {
+        self.slots.iter().map(|s| self.get(&self.base, *s)).collect()
+    }
+
+    fn get(&self, v: &[ModeValues], s: Slot) -> f64 {
+        match s {
+            Slot::A0(k) => v[k].a0,
+            Slot::A1(k) => v[k].a1,
+            Slot::B(k, l) => v[k].b[l],
+            Slot::C(k, j) => v[k].c[j],
+        }
+    }
+
+    /// The mode values at $\alpha$.
+    pub fn values(&self, alpha: &[f64]) -> Vec<ModeValues> {
+        let mut v = self.base.clone();
+        for (s, &x) in self.slots.iter().zip(alpha) {
+            match *s {
+                Slot::A0(k) => v[k].a0 = x,
+                Slot::A1(k) => v[k].a1 = x,
+                Slot::B(k, l) => {
+                    v[k].b[l] = x;
+                    if self.structure == Structure::Ilas {
+                        v[k].c[l] = x;
+                    }
+                }
+                Slot::C(k, j) => v[k].c[j] = x,
+            }
+        }
+        v
+    }
+
+    /// Whether $\alpha$ describes a stable model ($\omega^2 > 0$, $2\zeta\omega > 0$, finite).
+    pub fn in_domain(&self, alpha: &[f64]) -> bool {
+        alpha.iter().all(|x| x.is_finite())
+            && self
+                .slots
+                .iter()
+                .zip(alpha)
+                .all(|(s, &x)| !matches!(s, Slot::A0(_) | Slot::A1(_)) || x > 0.0)
+    }
+
+    /// The identification model at $\alpha$ as a [`ModalModel`] (SISO products go to $c$,
+    /// with the original $b$ sign kept: $b = \pm1$ scaled back to the start's $|b|$).
+    pub fn model(&self, alpha: &[f64]) -> ModalModel {
+        let v = self.values(alpha);
+        let mut out = self.source.clone();
+        for (m, x) in out.modes.iter_mut().zip(&v) {
+            let omega = x.a0.max(0.0).sqrt();
+            let (omega, zeta) = (omega, if omega > 0.0 { x.a1 / (2.0 * omega) } else { 0.0 });
+            *m = Mode {
+                omega_rad_per_s: omega,
+                zeta,
+                b: match self.structure {
+                    Structure::Siso => m.b.clone(),
+                    _ => x.b.clone(),
+                },
+                c: match self.structure {
+                    Structure::Siso => vec![x.c[0] / m.b[0]],
+                    _ => x.c.clone(),
+                },
+                ..m.clone()
+            };
+        }
+        out
+    }
+}
