@@ -90,6 +90,9 @@ pub struct MinimizeOptions {
     /// Convergence threshold on the Hessian-scaled step, relative to the parameter's
     /// own 1σ-per-unit-time scale: $|\Delta\alpha_p|\sqrt{H_{pp}} < $ `step_tol`.
     pub step_tol: f64,
+    /// Return the last iterate (with `nr_iterations == max_nr`) instead of an error when
+    /// Newton–Raphson has not stopped within `max_nr` iterations.
+    pub accept_at_limit: bool,
 }
 
 impl Default for MinimizeOptions {
@@ -98,6 +101,7 @@ impl Default for MinimizeOptions {
             gradient_iters: 40,
             max_nr: 60,
             step_tol: 1e-9,
+            accept_at_limit: false,
         }
     }
 }
@@ -250,6 +254,10 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
             // J cannot be decreased along the Newton direction: at the minimum to rounding.
             return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
         }
+    }
+    if opts.accept_at_limit {
+        let g = lik.evaluate(&alpha, false).gradient;
+        return finish(lik, alpha, value, value_start, gradient_iterations, opts.max_nr, g.iter().map(|x| x.abs()).fold(0.0, f64::max), history);
     }
     Err(IdentError::NoConvergence(format!(
         "Newton–Raphson did not converge in {} iterations (J = {value:.6e})",

@@ -106,6 +106,9 @@ pub struct DataCriterion<'a> {
     pub r_d: Vec<f64>,
     /// The filter.
     pub filter: Filter,
+    /// Misfit factor of the stopping rules (≥ 1): steps are measured in standard
+    /// deviations of a residual this many times $R_d$ (see [`Criterion::scale`]).
+    pub misfit_factor: f64,
 }
 
 /// A value, gradient and Hessian with the residual statistics of the point.
@@ -134,7 +137,13 @@ impl<'a> DataCriterion<'a> {
         {
             return Err(MleError::option("w0", w0, "must be finite and ≥ 0"));
         }
-        Ok(DataCriterion { layout, exp, r_d, filter })
+        Ok(DataCriterion {
+            layout,
+            exp,
+            r_d,
+            filter,
+            misfit_factor: 1.0,
+        })
     }
 
     /// The record.
@@ -645,10 +654,12 @@ impl Criterion for DataCriterion<'_> {
             },
         }
     }
-    /// $1/N$: the stopping rules then measure steps in units of the parameters'
-    /// standard deviations ($|\Delta\alpha_p|\sqrt{H_{pp}}\sqrt N$).
+    /// $m/N$: the stopping rules then measure steps in units of the parameters'
+    /// standard deviations ($|\Delta\alpha_p|\sqrt{H_{pp}}\sqrt{N/m}$) for a residual $m$ times
+    /// $R_d$ ($m$ = [`Self::misfit_factor`]: a stage whose model still misses modes has
+    /// a residual far above the noise, and Gauss–Newton converges only linearly there).
     fn scale(&self) -> f64 {
-        1.0 / self.n() as f64
+        self.misfit_factor / self.n() as f64
     }
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
         if !self.layout.in_domain(alpha) {

@@ -14,7 +14,8 @@
 //!
 //! # Stopping rules
 //! Newton–Raphson stops when every step is below `step_tol` (default $10^{-3}$) of the
-//! parameter's standard deviation ($|\Delta\alpha_p|\sqrt{NH_{pp}}$), when no step along
+//! parameter's standard deviation ($|\Delta\alpha_p|\sqrt{NH_{pp}/m}$, $m \ge 1$ the stage's
+//! starting residual variance over $R_d$), when no step along
 //! the Newton direction decreases $I$ (the minimum to rounding), or when the steps
 //! stagnate at the rounding floor; otherwise after `max_nr` iterations it is an error.
 //!
@@ -98,14 +99,18 @@ impl IdentifyOptions {
             r0: None,
             minimize: MinimizeOptions {
                 gradient_iters: 60,
-                max_nr: 60,
+                max_nr: 100,
                 step_tol: 1e-3,
+                accept_at_limit: false,
             },
         }
     }
 }
 
-/// A stage of a procedure (a sweep or a model order).
+/// A stage of a procedure (a sweep or a model order). A stage of one mode at a time or
+/// add one mode at a time that reaches `max_nr` keeps its last iterate (`nr_iterations`
+/// then equals `max_nr`): the later stages and the final covariance still describe the
+/// whole model; all modes at once reaching it is an error.
 #[derive(Debug, Clone, Serialize)]
 pub struct Stage {
     /// What was estimated.
@@ -193,10 +198,42 @@ fn minimize(
     opts: &IdentifyOptions,
     history: &mut Vec<Iterate>,
     full: &Layout,
+    accept_at_limit: bool,
 ) -> Result<(Vec<f64>, f64, usize), MleError> {
-    let crit = DataCriterion::new(layout, exp, r_d.to_vec(), opts.filter)?;
+    let mut crit = DataCriterion::new(layout, exp, r_d.to_vec(), opts.filter)?;
+    let opts = &IdentifyOptions {
+        minimize: MinimizeOptions {
+            accept_at_limit: accept_at_limit || opts.minimize.accept_at_limit,
+            ..opts.minimize
+        },
+        ..opts.clone()
+    };
     let a0 = crit.layout.start();
-    let m = two_step(&crit, &a0, &opts.minimize)?;
+    let factor = |c: &DataCriterion, a: &[f64]| -> Result<f64, MleError> {
+        let var = c.evaluate_full(a)?.residual_var;
+        Ok(var.iter().zip(r_d).map(|(v, r)| v / r).fold(1.0, f64::max))
+    };
+    crit.misfit_factor = factor(&crit, &a0)?;
+    let mut m = two_step(&crit, &a0, &opts.minimize)?;
+    // Polish: once the residual has fallen, the steps are measured against the smaller
+    // residual (Newton–Raphson only; at most 3 passes).
+    for _ in 0..3 {
+        let f = factor(&crit, &m.alpha)?;
+        if f > 0.5 * crit.misfit_factor {
+            break;
+        }
+        crit.misfit_factor = f;
+        let polish = MinimizeOptions {
+            gradient_iters: 0,
+            ..opts.minimize
+        };
+        let mut m2 = two_step(&crit, &m.alpha, &polish)?;
+        let mut h = std::mem::take(&mut m.history);
+        h.extend(m2.history.drain(1..));
+        m2.history = h;
+        m2.nr_iterations += m.nr_iterations;
+        m = m2;
+    }
     // Iterates are kept in the full layout's coordinates.
     for it in m.history {
         let model = crit.layout.model(&it.alpha);
@@ -311,7 +348,7 @@ fn run_method(
     match opts.method {
         Method::All => {
             let lay = Layout::new(current, free, opts.modes.as_deref())?;
-            let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full)?;
+            let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full, false)?;
             stages.push(Stage {
                 label: "all modes".into(),
                 model_modes: current.n_modes(),
@@ -328,7 +365,7 @@ fn run_method(
                 for &id in &order {
                     let lay = Layout::new(&model, free, Some(&[id]))?;
                     let before = lay.start();
-                    let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full)?;
+                    let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full, true)?;
                     // The change in units of the one-mode standard deviations.
                     let crit = DataCriterion::new(lay.clone(), exp, r_d.to_vec(), opts.filter)?;
                     let h = crit.evaluate_full(&a)?.ev.hessian.expect("requested");
@@ -364,7 +401,7 @@ fn run_method(
                 ids.extend_from_slice(&order[..=j]);
                 let sub = model.with_modes(&ids);
                 let lay = Layout::new(&sub, free, Some(&[id]))?;
-                let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full)?;
+                let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full, true)?;
                 let est = lay.model(&a);
                 let m = est.mode(id).expect("the new mode").clone();
                 if let Some(slot) = model.modes.iter_mut().find(|x| x.id == id) {

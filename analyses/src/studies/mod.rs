@@ -12,6 +12,7 @@ pub mod control;
 pub mod ident;
 pub mod likelihood;
 pub mod ocm;
+pub mod records;
 pub mod sigma;
 pub mod workbench;
 

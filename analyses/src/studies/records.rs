@@ -1,0 +1,808 @@
+//! Identification from records (issue 14): the figures of `acoss simulate`,
+//! `acoss identify` and the Monte-Carlo checks `ident-monte-carlo`,
+//! `ident-monte-carlo-roll` and `ident-add-one-mode` (ACOSS-16 Fig. 6-3).
+//!
+//! Compute first ([`crate::mle`]), then describe what is plotted from the results.
+
+use super::FigureStudy;
+use crate::fmt::short;
+use crate::freq::{log_grid, singular_values};
+use crate::ident::ParamKind;
+use crate::mle::experiment::{Design, Experiment};
+use crate::mle::procedure::{Identification, MonteCarlo};
+use crate::model::{ModalModel, OutputKind};
+use crate::plot::{
+    Curve, FigureData, Glyph, Guide, LinePanel, LinePlot, Mark, Part, PlaneCurve, PlanePanel, PlanePoint, PointSet,
+    Quantity, Scale, Timeline, Tone,
+};
+use faer::c64;
+use serde_json::{Value, json};
+
+/// Samples of a time history drawn (the record itself holds every sample).
+pub const MAX_DRAWN_SAMPLES: usize = 20_000;
+
+fn level_unit(unit: &str, kind: OutputKind) -> String {
+    match kind {
+        OutputKind::Position => unit.to_string(),
+        OutputKind::Rate => format!("{unit}/s"),
+        OutputKind::Acceleration => format!("{unit}/s²"),
+    }
+}
+
+/// The record's column names and units: time, inputs, outputs.
+pub fn record_header(model: &ModalModel, kind: OutputKind) -> Vec<(String, String)> {
+    let mut h = vec![("t".to_string(), "s".to_string())];
+    h.extend(model.inputs.iter().map(|c| (c.name.clone(), c.unit.clone())));
+    h.extend(
+        model
+            .outputs
+            .iter()
+            .map(|c| (c.name.clone(), level_unit(&c.unit, kind))),
+    );
+    h
+}
+
+/// Welch H1 estimate of $G(j\omega)$ at `omega` from the record (Hann segments of `seg`
+/// samples, half overlap), column-major $n_o\times n_i$ per frequency; `None` where
+/// $S_{uu}$ is singular.
+pub fn h1_estimate(exp: &Experiment, omega: &[f64], seg: usize) -> Vec<Option<Vec<c64>>> {
+    let (n, ni, no) = (exp.n_samples(), exp.n_in, exp.n_out);
+    let seg = seg.min(n).max(8);
+    let hop = seg / 2;
+    let win: Vec<f64> = (0..seg)
+        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / seg as f64).cos())
+        .collect();
+    let t = exp.sample_time_s;
+    omega
+        .iter()
+        .map(|&w| {
+            let mut suu = vec![c64::new(0.0, 0.0); ni * ni];
+            let mut syu = vec![c64::new(0.0, 0.0); no * ni];
+            let mut start = 0;
+            let rot: Vec<c64> = (0..seg).map(|k| c64::cis(-w * t * k as f64)).collect();
+            while start + seg <= n {
+                let mut xu = vec![c64::new(0.0, 0.0); ni];
+                let mut xy = vec![c64::new(0.0, 0.0); no];
+                for k in 0..seg {
+                    let r = rot[k] * win[k];
+                    let i = start + k;
+                    for l in 0..ni {
+                        xu[l] += r * exp.u[i * ni + l];
+                    }
+                    for j in 0..no {
+                        xy[j] += r * exp.y[i * no + j];
+                    }
+                }
+                for a in 0..ni {
+                    for b in 0..ni {
+                        suu[a * ni + b] += xu[a] * xu[b].conj();
+                    }
+                    for j in 0..no {
+                        syu[a * no + j] += xy[j] * xu[a].conj();
+                    }
+                }
+                start += hop;
+            }
+            // G = S_yu S_uu⁻¹: solve G S_uu = S_yu row by row (Gauss–Jordan on S_uuᵀ).
+            let inv = invert(&suu, ni)?;
+            let mut g = vec![c64::new(0.0, 0.0); no * ni];
+            for j in 0..no {
+                for b in 0..ni {
+                    let mut acc = c64::new(0.0, 0.0);
+                    for a in 0..ni {
+                        acc += syu[a * no + j] * inv[a * ni + b];
+                    }
+                    g[b * no + j] = acc;
+                }
+            }
+            Some(g)
+        })
+        .collect()
+}
+
+/// Inverse of a small complex matrix (row-major `m[r * n + c]`, here S_uu indexed
+/// `[a * n + b]`), by Gauss–Jordan with partial pivoting.
+fn invert(m: &[c64], n: usize) -> Option<Vec<c64>> {
+    let mut a = m.to_vec();
+    let mut inv = vec![c64::new(0.0, 0.0); n * n];
+    for i in 0..n {
+        inv[i * n + i] = c64::new(1.0, 0.0);
+    }
+    let scale = a.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    for c in 0..n {
+        let p = (c..n).max_by(|x, y| a[x * n + c].norm().total_cmp(&a[y * n + c].norm()))?;
+        if a[p * n + c].norm() <= 1e-12 * scale {
+            return None;
+        }
+        for k in 0..n {
+            a.swap(c * n + k, p * n + k);
+            inv.swap(c * n + k, p * n + k);
+        }
+        let d = a[c * n + c].inv();
+        for k in 0..n {
+            a[c * n + k] *= d;
+            inv[c * n + k] *= d;
+        }
+        for r in 0..n {
+            if r != c {
+                let f = a[r * n + c];
+                for k in 0..n {
+                    let (ack, ick) = (a[c * n + k], inv[c * n + k]);
+                    a[r * n + k] -= f * ack;
+                    inv[r * n + k] -= f * ick;
+                }
+            }
+        }
+    }
+    Some(inv)
+}
+
+fn sigma_panel(name: &str, title: &str, unit: &str) -> LinePanel {
+    let mut p = LinePanel::new(name, title, Quantity::new("singular value σ", unit, "sigma"));
+    p.y_scale = Scale::Log10;
+    p
+}
+
+fn omega_grid(model: &ModalModel, exp: &Experiment) -> Vec<f64> {
+    let lo = model.modes.iter().map(|m| m.omega_rad_per_s).filter(|w| *w > 0.0).fold(f64::INFINITY, f64::min);
+    let hi = model.modes.iter().map(|m| m.omega_rad_per_s).fold(0.0, f64::max);
+    let nyq = std::f64::consts::PI / exp.sample_time_s;
+    let (lo, hi) = if lo.is_finite() { (lo / 3.0, (hi * 3.0).min(0.8 * nyq)) } else { (0.1, 0.8 * nyq) };
+    log_grid(lo, hi.max(lo * 10.0), 400)
+}
+
+/// The figure of `acoss simulate`: time histories on the time timeline, and the H1
+/// estimate of the singular values of G against the truth's σ(G).
+pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design, exp: &Experiment) -> FigureStudy<Value> {
+    let kind = design.output;
+    let model = truth.with_output_kind(kind);
+    let n = exp.n_samples();
+    let drawn = n.min(MAX_DRAWN_SAMPLES);
+    let t: Vec<f64> = (0..drawn).map(|k| k as f64 * exp.sample_time_s).collect();
+    let hdr = record_header(&model, kind);
+    let mut pu = LinePanel::new(
+        "inputs",
+        "Test signal at the actuators (commanded)",
+        Quantity::new("input u", &model.inputs.first().map_or(String::new(), |c| c.unit.clone()), "u"),
+    );
+    for l in 0..exp.n_in {
+        let (name, _) = &hdr[1 + l];
+        pu.curves.push(Curve::series(l, name.clone(), format!("u_{}", l + 1), (0..drawn).map(|k| exp.u[k * exp.n_in + l]).collect()));
+    }
+    let mut py = LinePanel::new(
+        "outputs",
+        format!("Measured outputs ({})", kind.as_str()),
+        Quantity::new("output y", &hdr[1 + exp.n_in].1, "y"),
+    );
+    for j in 0..exp.n_out {
+        let (name, _) = &hdr[1 + exp.n_in + j];
+        py.curves.push(Curve::series(j, name.clone(), format!("y_{}", j + 1), (0..drawn).map(|k| exp.y[k * exp.n_out + j]).collect()));
+    }
+    let time = LinePlot {
+        x: Quantity::time_s(),
+        x_scale: Scale::Linear,
+        x_range_hint: None,
+        xs: t,
+        panels: vec![pu, py],
+        timeline: Timeline::Seconds,
+    };
+    let omega = omega_grid(&model, exp);
+    let sv = singular_values(&model, &omega);
+    let k = exp.n_in.min(exp.n_out);
+    let est = h1_estimate(exp, &omega, 16_384);
+    let mut pg = sigma_panel("sigma", "Singular values: estimated from the record (H1, Welch) and the truth's σ(G)", &hdr[1 + exp.n_in].1);
+    let mut est_sv = vec![vec![f64::NAN; omega.len()]; k];
+    for (i, g) in est.iter().enumerate() {
+        if let Some(g) = g {
+            let s = crate::linalg::svd_small::singular_values(g, exp.n_out, exp.n_in);
+            for (j, v) in s.iter().enumerate().take(k) {
+                est_sv[j][i] = *v;
+            }
+        }
+    }
+    for (j, v) in est_sv.into_iter().enumerate() {
+        pg.curves.push(Curve::series(j, format!("σ{} estimated", j + 1), format!("sigma_{}_estimated", j + 1), v));
+    }
+    for j in 0..k {
+        pg.curves.push(Curve::reference(j, format!("σ{}(G) truth", j + 1), format!("sigma_{}_truth", j + 1), sv.curve(j)));
+    }
+    let spectra = LinePlot {
+        x: Quantity::omega(),
+        x_scale: Scale::Log10,
+        x_range_hint: None,
+        xs: omega,
+        panels: vec![pg],
+        timeline: Timeline::None,
+    };
+    let about = format!(
+        "Identification experiment (ACOSS-16 Recommendations, \"an identification simulation\"): truth `{truth_source}` ({} modes), {} at the actuators (U = {}), process noise W = {} shaped like the test signal, measurement noise R = {} at the {} level, {} Hz for {} s ({} samples), quantisation {}, seed {}. The structure is at rest at t = 0. The time histories show the first {} samples; the record holds all. The spectra: H1 estimate G = S_yu S_uu⁻¹ (Hann segments of 16384 samples, half overlap) against the truth's σ(G).",
+        truth.n_modes(),
+        design.test_signal.label(),
+        short(design.u0, 4),
+        short(design.w0, 4),
+        short(design.r0, 4),
+        kind.as_str(),
+        short(1.0 / design.sample_time_s, 6),
+        short(design.duration_s, 6),
+        n,
+        if design.quantization > 0.0 { short(design.quantization, 4) } else { "none".into() },
+        design.seed,
+        drawn
+    );
+    FigureStudy {
+        caption: "Identification experiment: time histories and spectra".into(),
+        about_md: about,
+        record: json!({
+            "truth": truth_source, "design": design, "n_samples": n,
+            "columns": hdr.iter().map(|(a, b)| format!("{a} ({b})")).collect::<Vec<_>>(),
+            "drawn_samples": drawn,
+        }),
+        figure: FigureData {
+            parts: vec![Part::Lines(time), Part::Lines(spectra)],
+        },
+    }
+}
+
+fn param_label(id: &crate::ident::exact::ParamId) -> String {
+    format!("mode {} {}", id.mode, id.kind.name())
+}
+
+/// The figure of `acoss identify`: I and ω, ζ per iteration (iteration timeline), σ(G)
+/// identified vs start vs truth, residual whiteness, and I per model order when modes
+/// were added one at a time.
+pub fn identification_study(
+    id: &Identification,
+    start: &ModalModel,
+    truth: Option<&ModalModel>,
+    exp: &Experiment,
+    record_source: &str,
+    settings: Value,
+) -> FigureStudy<Value> {
+    let its: Vec<f64> = (0..id.history.len()).map(|k| k as f64).collect();
+    let mut pi = LinePanel::new("likelihood", "Negative log likelihood per sample I", Quantity::new("I", "", "i"));
+    pi.curves.push(Curve::series(0, "I", "i", id.history.iter().map(|h| h.value).collect()));
+    let mut pw = LinePanel::new("omega", "ω of each identified mode, change from the start", Quantity::new("Δω/ω", "%", "d_omega_pct"));
+    let mut pz = LinePanel::new("zeta", "ζ of each identified mode, change from the start", Quantity::new("Δζ/ζ", "%", "d_zeta_pct"));
+    let lay_ids = &id.ids;
+    let mut k = 0;
+    for m in &start.modes {
+        let p0 = lay_ids.iter().position(|x| x.mode == m.id && x.kind == ParamKind::Omega2);
+        let p1 = lay_ids.iter().position(|x| x.mode == m.id && x.kind == ParamKind::TwoZetaOmega);
+        if p0.is_none() && p1.is_none() {
+            continue;
+        }
+        let (w0, z0) = (m.omega_rad_per_s, m.zeta);
+        let wz = |a: &[f64]| {
+            let w = p0.map_or(w0, |p| a[p].max(0.0).sqrt());
+            let z = p1.map_or(z0, |p| a[p] / (2.0 * w));
+            (w, z)
+        };
+        pw.curves.push(Curve::series(k, format!("mode {}", m.id), format!("d_omega_pct_mode_{}", m.id), id.history.iter().map(|h| 100.0 * (wz(&h.alpha).0 / w0 - 1.0)).collect()));
+        pz.curves.push(Curve::series(k, format!("mode {}", m.id), format!("d_zeta_pct_mode_{}", m.id), id.history.iter().map(|h| 100.0 * (wz(&h.alpha).1 / z0 - 1.0)).collect()));
+        k += 1;
+    }
+    let iter_plot = LinePlot {
+        x: Quantity::new("iteration", "", "iteration"),
+        x_scale: Scale::Linear,
+        x_range_hint: None,
+        xs: its,
+        panels: vec![pi, pw, pz],
+        timeline: Timeline::Sequence("iteration".into()),
+    };
+    let omega = omega_grid(start, exp);
+    let unit = start.outputs.first().map_or(String::new(), |c| level_unit(&c.unit, exp.output));
+    let mut pg = sigma_panel("sigma", "σ₁(G): identified, start and truth", &unit);
+    let with_kind = |m: &ModalModel| m.with_output_kind(exp.output);
+    pg.curves.push(Curve::series(0, "σ₁ identified", "sigma_1_identified", singular_values(&with_kind(&id.model), &omega).curve(0)));
+    pg.curves.push(Curve::reference(0, "σ₁ start", "sigma_1_start", singular_values(&with_kind(start), &omega).curve(0)));
+    if let Some(t) = truth {
+        pg.curves.push(Curve::reference(1, "σ₁ truth", "sigma_1_truth", singular_values(&with_kind(t), &omega).curve(0)));
+    }
+    let sig = LinePlot {
+        x: Quantity::omega(),
+        x_scale: Scale::Log10,
+        x_range_hint: None,
+        xs: omega,
+        panels: vec![pg],
+        timeline: Timeline::None,
+    };
+    let lags: Vec<f64> = (1..=id.whiteness.first().map_or(0, |w| w.rho.len())).map(|x| x as f64).collect();
+    let mut pr = LinePanel::new("whiteness", "Residual autocorrelation ρ(τ) with the 95 % band of white noise", Quantity::new("ρ", "", "rho"));
+    for w in &id.whiteness {
+        pr.curves.push(Curve::series(w.output, format!("output {}", w.output + 1), format!("rho_{}", w.output + 1), w.rho.clone()));
+    }
+    if let Some(w) = id.whiteness.first() {
+        pr.y_guides.push(Guide { at: w.band, label: format!("+1.96/√N = {}", short(w.band, 3)) });
+        pr.y_guides.push(Guide { at: -w.band, label: "−1.96/√N".into() });
+    }
+    let white = LinePlot {
+        x: Quantity::new("lag τ", "samples", "lag"),
+        x_scale: Scale::Linear,
+        x_range_hint: None,
+        xs: lags,
+        panels: vec![pr],
+        timeline: Timeline::None,
+    };
+    let mut parts = vec![Part::Lines(iter_plot), Part::Lines(sig), Part::Lines(white)];
+    let orders: Vec<&crate::mle::procedure::Stage> = id.stages.iter().filter(|s| s.label.starts_with("order")).collect();
+    if !orders.is_empty() {
+        let mut po = LinePanel::new("order", "I per identification-model order (modes added one at a time, cf. Fig. 6-3)", Quantity::new("I", "", "i_order"));
+        po.curves.push(Curve::series(0, "I after adding the mode", "i_order", orders.iter().map(|s| s.value).collect()));
+        po.marks = orders
+            .iter()
+            .enumerate()
+            .map(|(k, s)| Mark { x: (k + 1) as f64, y: s.value, label: String::new(), hover: format!("{}: I = {}", s.label, short(s.value, 8)) })
+            .collect();
+        parts.push(Part::Lines(LinePlot {
+            x: Quantity::new("model order", "modes", "order"),
+            x_scale: Scale::Linear,
+            x_range_hint: None,
+            xs: (1..=orders.len()).map(|x| x as f64).collect(),
+            panels: vec![po],
+            timeline: Timeline::Sequence("model_order".into()),
+        }));
+    }
+    let params: Vec<Value> = id
+        .ids
+        .iter()
+        .enumerate()
+        .map(|(p, pid)| {
+            json!({"mode": pid.mode, "parameter": pid.kind.name(), "start": id.start[p], "estimate": id.estimate[p], "sigma": id.sigma[p],
+                   "relative_sigma": id.sigma[p] / id.estimate[p].abs()})
+        })
+        .collect();
+    let worst_white = id.whiteness.iter().map(|w| w.outside).fold(0.0, f64::max);
+    let about = format!(
+        "Maximum-likelihood identification (ACOSS-16 Sections 4–5) of {} parameters of `{}` from `{record_source}` ({} samples), {}: I from {} to {} in {} iterates ({} stages). Parameter covariance [N∇²I]⁻¹ (Gauss–Newton Hessian from the sensitivity filters), condition {}. Residual whiteness: at most {:.0} % of the first {} lags outside the 95 % band (5 % expected for white residuals).",
+        id.ids.len(),
+        start.name,
+        id.n_samples,
+        settings["filter"].as_str().unwrap_or(""),
+        short(id.value_start, 8),
+        short(id.value, 8),
+        id.history.len(),
+        id.stages.len(),
+        short(id.condition, 3),
+        100.0 * worst_white,
+        crate::mle::procedure::WHITENESS_LAGS
+    );
+    FigureStudy {
+        caption: "Identification from a record: likelihood, parameters, σ(G), residuals".into(),
+        about_md: about,
+        record: json!({
+            "record": record_source, "settings": settings, "value_start": id.value_start, "value": id.value,
+            "condition": id.condition, "r_d": id.r_d, "r_estimated": id.r_estimated, "residual_var": id.residual_var,
+            "stages": id.stages, "whiteness": id.whiteness.iter().map(|w| json!({"output": w.output, "band": w.band, "outside": w.outside})).collect::<Vec<_>>(),
+            "parameters": params,
+        }),
+        figure: FigureData { parts },
+    }
+}
+
+/// One parameter's predicted and empirical accuracy.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Comparison {
+    /// Parameter label.
+    pub parameter: String,
+    /// Truth value.
+    pub truth: f64,
+    /// Predicted 1σ (exact analysis).
+    pub predicted_sigma: f64,
+    /// Predicted relative error.
+    pub predicted_relative: f64,
+    /// Empirical standard deviation.
+    pub empirical_std: f64,
+    /// Empirical mean − truth.
+    pub empirical_bias: f64,
+    /// Bias in standard errors of the mean.
+    pub bias_in_se: f64,
+    /// empirical / predicted.
+    pub ratio: f64,
+    /// The median of the runs' own $\sqrt{[N\nabla^2I]^{-1}_{pp}}$: the Fisher information of
+    /// the sampled experiment itself (TS2 shaping, sampling and rate sensors exact).
+    pub fisher_sigma: f64,
+    /// empirical / fisher_sigma.
+    pub ratio_fisher: f64,
+    /// Whether the parameter is in the acceptance set (predicted relative error < 10 %).
+    pub checked: bool,
+}
+
+/// Compares a Monte Carlo with predicted standard deviations (same order as `mc.stats`).
+pub fn compare(mc: &MonteCarlo, predicted: &[f64]) -> Vec<Comparison> {
+    mc.stats
+        .iter()
+        .zip(predicted)
+        .map(|(s, &p)| {
+            let truth = s.truth.unwrap_or(f64::NAN);
+            let rel = p / truth.abs();
+            Comparison {
+                parameter: param_label(&s.id),
+                truth,
+                predicted_sigma: p,
+                predicted_relative: rel,
+                empirical_std: s.std,
+                empirical_bias: s.mean - truth,
+                bias_in_se: (s.mean - truth) / s.se_mean,
+                ratio: s.std / p,
+                fisher_sigma: s.median_sigma,
+                ratio_fisher: s.std / s.median_sigma,
+                checked: rel < 0.1,
+            }
+        })
+        .collect()
+}
+
+/// The Monte-Carlo chart: empirical/predicted standard deviation per parameter against
+/// the predicted relative error, with the acceptance band [0.8, 1.25] and the 95 %
+/// sampling band of a standard deviation from `n` runs.
+pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_runs: usize, record: Value) -> FigureStudy<Value> {
+    let band = 1.96 / (2.0 * (n_runs as f64 - 1.0)).sqrt();
+    let pts = |checked: bool, fisher: bool| -> Vec<PlanePoint> {
+        cmp.iter()
+            .filter(|c| c.checked == checked && c.ratio.is_finite() && c.predicted_relative > 0.0)
+            .map(|c| PlanePoint {
+                x: c.predicted_relative.log10(),
+                y: if fisher { c.ratio_fisher } else { c.ratio },
+                hover: format!(
+                    "{}: predicted σ = {} ({} %), experiment's Fisher σ = {}, empirical std = {}, ratios {} and {}, bias {} SE",
+                    c.parameter,
+                    short(c.predicted_sigma, 4),
+                    short(100.0 * c.predicted_relative, 3),
+                    short(c.fisher_sigma, 4),
+                    short(c.empirical_std, 4),
+                    short(c.ratio, 3),
+                    short(c.ratio_fisher, 3),
+                    short(c.bias_in_se, 2)
+                ),
+            })
+            .collect()
+    };
+    let xs: Vec<f64> = cmp.iter().filter(|c| c.predicted_relative > 0.0).map(|c| c.predicted_relative.log10()).collect();
+    let (x0, x1) = (xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.3, xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 0.3);
+    let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (-6.0, 1.0) };
+    let line = |name: &str, csv: &str, y: f64, tone: Tone, dash: crate::plot::Dash| PlaneCurve {
+        name: name.into(),
+        csv: csv.into(),
+        tone,
+        dash,
+        points: vec![(x0, y), (x1, y)],
+        hover: vec![format!("{name}: {}", short(y, 3)); 2],
+    };
+    use crate::plot::Dash;
+    let ymax = cmp.iter().flat_map(|c| [c.ratio, c.ratio_fisher]).filter(|r| r.is_finite()).fold(1.5, f64::max) * 1.1;
+    let plane = PlanePanel {
+        name: "ratio".into(),
+        title: "Empirical / predicted standard deviation per parameter".into(),
+        x: Quantity::new("log₁₀ predicted relative 1σ", "", "log10_predicted_relative"),
+        y: Quantity::new("empirical std / predicted σ", "", "ratio"),
+        equal_aspect: false,
+        window_hint: Some(((x0, x1), (0.0, ymax))),
+        curves: vec![
+            line("ratio 1", "one", 1.0, Tone::Ink, Dash::Solid),
+            line("acceptance 0.8", "accept_lo", 0.8, Tone::Alert, Dash::Dashed),
+            line("acceptance 1.25", "accept_hi", 1.25, Tone::Alert, Dash::Dashed),
+            line(&format!("95 % sampling band ({n_runs} runs)"), "band_lo", 1.0 - band, Tone::Reference(0), Dash::Dotted),
+            line("95 % sampling band (upper)", "band_hi", 1.0 + band, Tone::Reference(0), Dash::Dotted),
+            PlaneCurve {
+                name: "10 % predicted error".into(),
+                csv: "ten_percent".into(),
+                tone: Tone::Muted,
+                dash: Dash::DashDot,
+                points: vec![(-1.0, 0.0), (-1.0, ymax)],
+                hover: vec!["predicted relative error 10 %".into(); 2],
+            },
+        ],
+        sets: vec![
+            PointSet { name: "vs exact analysis, predicted error < 10 %".into(), csv: "checked".into(), glyph: Glyph::Dot, tone: Tone::Series(0), points: pts(true, false) },
+            PointSet { name: "vs the experiment's Fisher information, < 10 %".into(), csv: "checked_fisher".into(), glyph: Glyph::Cross, tone: Tone::Series(1), points: pts(true, true) },
+            PointSet { name: "vs exact analysis, predicted error ≥ 10 %".into(), csv: "unchecked".into(), glyph: Glyph::Ring, tone: Tone::Muted, points: pts(false, false) },
+        ],
+        marks: Vec::new(),
+        animation: None,
+    };
+    FigureStudy {
+        caption: caption.into(),
+        about_md,
+        record,
+        figure: FigureData::single(Part::Plane(plane)),
+    }
+}
+
+/// Scatter of the runs' (ω̂, ζ̂) with the expected-likelihood minimum and the truth.
+pub fn bias_study(
+    caption: &str,
+    about_md: String,
+    runs: &[(String, Vec<(f64, f64)>, (f64, f64))],
+    truth: (f64, f64),
+    record: Value,
+) -> FigureStudy<Value> {
+    let mut sets = Vec::new();
+    let mut marks = Vec::new();
+    for (k, (name, pts, el)) in runs.iter().enumerate() {
+        sets.push(PointSet {
+            name: format!("runs, {name}"),
+            csv: format!("runs_{k}"),
+            glyph: Glyph::Dot,
+            tone: Tone::Series(k),
+            points: pts
+                .iter()
+                .map(|&(w, z)| PlanePoint { x: w, y: z, hover: format!("{name}: ω = {} rad/s, ζ = {}", short(w, 6), short(z, 4)) })
+                .collect(),
+        });
+        marks.push(Mark {
+            x: el.0,
+            y: el.1,
+            label: format!("I* min ({name})"),
+            hover: format!("expected-likelihood minimum, {name}: ω = {} rad/s, ζ = {}", short(el.0, 7), short(el.1, 5)),
+        });
+    }
+    marks.push(Mark {
+        x: truth.0,
+        y: truth.1,
+        label: "truth".into(),
+        hover: format!("truth: ω = {} rad/s, ζ = {}", short(truth.0, 7), short(truth.1, 5)),
+    });
+    let plane = PlanePanel {
+        name: "estimates".into(),
+        title: "Identified (ω, ζ) of every run, the expected-likelihood minima and the truth".into(),
+        x: Quantity::new("ω", "rad/s", "omega_rad_per_s"),
+        y: Quantity::new("ζ", "", "zeta"),
+        equal_aspect: false,
+        window_hint: None,
+        curves: Vec::new(),
+        sets,
+        marks,
+        animation: None,
+    };
+    FigureStudy {
+        caption: caption.into(),
+        about_md,
+        record,
+        figure: FigureData::single(Part::Plane(plane)),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Recipes of the catalogue items.
+
+use crate::ident::exact::FreeKind;
+use crate::ident::tables::exact_mode_errors;
+use crate::ident::NoiseSetup;
+use crate::likelihood::KalmanSetup;
+use crate::likelihood::expected::KalmanLikelihood;
+use crate::likelihood::sweep::refine;
+use crate::mle::MleError;
+use crate::mle::criterion::Filter;
+use crate::mle::procedure::{IdentifyOptions, Method, identify, monte_carlo};
+use crate::section3::TestSignal;
+
+/// The baseline roll axis of Figs 4-4..4-6: modes 9, 10, 11, 16, 22, 26, 29, torque x →
+/// rotation x at node 44 (SISO, ILAS).
+pub fn roll_axis(baseline: &ModalModel) -> ModalModel {
+    let ids = baseline.group("roll").map(|g| g.modes.clone()).unwrap_or_default();
+    baseline.with_modes(&ids).siso(0, 0)
+}
+
+/// The first `n` modes of the advanced concept in frequency order (the report's add one
+/// mode at a time, Fig. 6-3) with the given output kind.
+pub fn advanced_first(advanced: &ModalModel, n: usize, kind: OutputKind) -> ModalModel {
+    let ids: Vec<u32> = advanced.sorted_by_frequency().modes.iter().take(n).map(|m| m.id).collect();
+    advanced.with_modes(&ids).with_output_kind(kind)
+}
+
+/// The design of the 10-mode Monte Carlo: Test Signal 2, rate sensors, Table 3-2
+/// intensities, no process noise (the exact analysis predicts the measurement-noise
+/// error), 200 Hz, 300 s.
+pub fn advanced_design() -> Design {
+    Design {
+        w0: 0.0,
+        ..Design::report(TestSignal::Ts2, OutputKind::Rate)
+    }
+}
+
+/// The predicted 1σ of each parameter of `mc` by the exact analysis (Table 6-4's method
+/// with the Section 5 substitutions for TS2/rate), $T_{ID}$ = the record length.
+pub fn predicted_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo) -> Result<Vec<f64>, MleError> {
+    let setup = NoiseSetup {
+        t_id_s: design.duration_s,
+        u0: design.u0,
+        r0: design.r0,
+        w0: design.w0,
+        test_signal: design.test_signal,
+        output: design.output,
+    };
+    let pred = exact_mode_errors(truth, &setup)?;
+    Ok(mc
+        .stats
+        .iter()
+        .map(|s| {
+            pred.get(&s.id.mode)
+                .and_then(|v| v.iter().find(|x| x.0 == s.id.kind))
+                .map_or(f64::NAN, |x| x.2)
+        })
+        .collect())
+}
+
+/// `ident-monte-carlo`: `seeds` experiments on the first 10 advanced modes (TS2, rate,
+/// 300 s), each identified from the truth's values; empirical vs predicted accuracy.
+pub fn monte_carlo_advanced(advanced: &ModalModel, seeds: usize, progress: &(dyn Fn() + Sync)) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
+    let truth = advanced_first(advanced, 10, OutputKind::Rate);
+    let design = advanced_design();
+    let opts = IdentifyOptions {
+        r0: Some(design.r0),
+        ..IdentifyOptions::output_error()
+    };
+    let mc = monte_carlo(&truth, &design, &truth, &opts, seeds, 1, progress)?;
+    let pred = predicted_sigmas(&truth, &design, &mc)?;
+    let cmp = compare(&mc, &pred);
+    let checked: Vec<&Comparison> = cmp.iter().filter(|c| c.checked).collect();
+    let inside = checked.iter().filter(|c| (0.8..=1.25).contains(&c.ratio)).count();
+    let exceptions: Vec<String> = checked
+        .iter()
+        .filter(|c| !(0.8..=1.25).contains(&c.ratio))
+        .map(|c| format!("{} ({})", c.parameter, short(c.ratio, 3)))
+        .collect();
+    let inside_fisher = checked.iter().filter(|c| (0.8..=1.25).contains(&c.ratio_fisher)).count();
+    let exceptions_fisher: Vec<String> = checked
+        .iter()
+        .filter(|c| !(0.8..=1.25).contains(&c.ratio_fisher))
+        .map(|c| format!("{} ({})", c.parameter, short(c.ratio_fisher, 3)))
+        .collect();
+    let about = format!(
+        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²); the experiment's own Fisher information (the median of the runs' [N∇²I]⁻¹, TS2 shaping, sampling and rate sensors exact) predicts {} of {} within [0.8, 1.25]; outside: {}. The frequencies of the close pair 9/10 (1.99 and 2.09 rad/s, 5 % apart) are where the mode-by-mode substitution errs most. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
+        design.duration_s,
+        mc.converged,
+        mc.ids.len(),
+        inside,
+        checked.len(),
+        if exceptions.is_empty() { "none".into() } else { exceptions.join(", ") },
+        inside_fisher,
+        checked.len(),
+        if exceptions_fisher.is_empty() { "none".into() } else { exceptions_fisher.join(", ") },
+        mc.converged,
+    );
+    let record = json!({
+        "truth": truth.modes.iter().map(|m| m.id).collect::<Vec<_>>(), "design": design, "seeds": seeds,
+        "converged": mc.converged, "checked": checked.len(), "inside_0_8_1_25": inside, "exceptions": exceptions,
+        "inside_0_8_1_25_fisher": inside_fisher, "exceptions_fisher": exceptions_fisher,
+        "comparison": cmp, "failed_runs": mc.runs.iter().filter_map(|r| r.estimate.as_ref().err().map(|e| json!({"seed": r.seed, "error": e}))).collect::<Vec<_>>(),
+    });
+    Ok((monte_carlo_study("Identification Monte Carlo: empirical vs predicted accuracy, advanced concept (10 modes, TS2, rate)", about, &cmp, mc.converged, record), cmp))
+}
+
+/// One filter's roll-axis Monte Carlo.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RollCheck {
+    /// `no filter` / `Kalman filter`.
+    pub filter: String,
+    /// Expected-likelihood minimum (ω, ζ).
+    pub el_minimum: (f64, f64),
+    /// Monte-Carlo mean (ω, ζ).
+    pub mean: (f64, f64),
+    /// Standard errors of the means.
+    pub se: (f64, f64),
+    /// (mean − minimum)/se.
+    pub deviation_in_se: (f64, f64),
+    /// Runs whose ζ̂ reached the stability boundary (ζ̂ < 1e-6).
+    pub at_boundary: usize,
+    /// Converged runs.
+    pub runs: usize,
+    /// (ω̂, ζ̂) per run.
+    pub estimates: Vec<(f64, f64)>,
+}
+
+/// `ident-monte-carlo-roll`: the baseline roll axis (7-mode truth), a 1-mode model at
+/// mode 9 (ω, ζ identified, b at the truth's), 200 Hz, W = 0.01 U₁, U₁ = 4e-2,
+/// R₁ = 1e-14, 300 s, with and without the filter; the Monte-Carlo means against the
+/// expected-likelihood minima of Figs 4-5 and 4-6.
+pub fn monte_carlo_roll(baseline: &ModalModel, seeds: usize, progress: &(dyn Fn() + Sync)) -> Result<(FigureStudy<Value>, Vec<RollCheck>), MleError> {
+    let truth = roll_axis(baseline);
+    let start = truth.with_modes(&[9]);
+    let (w_t, z_t) = (start.modes[0].omega_rad_per_s, start.modes[0].zeta);
+    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+    let mut checks = Vec::new();
+    for filt in [false, true] {
+        let mut setup = KalmanSetup::report();
+        if !filt {
+            setup.w0_filter = 0.0;
+        }
+        let lik = KalmanLikelihood::new(&truth, &setup).map_err(|e| MleError::InvalidModel(e.to_string()))?;
+        let m = refine(&lik, &start, &truth, 9, w_t, z_t).map_err(|e| MleError::InvalidModel(e.to_string()))?;
+        let opts = IdentifyOptions {
+            filter: if filt { Filter::Kalman { w0: setup.w0_filter } } else { Filter::None },
+            r0: Some(design.r0),
+            free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
+            ..IdentifyOptions::output_error()
+        };
+        let mc = monte_carlo(&truth, &design, &start, &opts, seeds, 1, progress)?;
+        let est: Vec<(f64, f64)> = mc
+            .runs
+            .iter()
+            .filter_map(|r| r.estimate.as_ref().ok())
+            .map(|a| (a[0].sqrt(), a[1] / (2.0 * a[0].sqrt())))
+            .collect();
+        let stat = |v: Vec<f64>| {
+            let n = v.len() as f64;
+            let mean = v.iter().sum::<f64>() / n;
+            let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+            (mean, sd / n.sqrt())
+        };
+        let (mw, sw) = stat(est.iter().map(|x| x.0).collect());
+        let (mz, sz) = stat(est.iter().map(|x| x.1).collect());
+        checks.push(RollCheck {
+            filter: if filt { "Kalman filter".into() } else { "no filter".into() },
+            el_minimum: (m.omega_rad_per_s, m.zeta),
+            mean: (mw, mz),
+            se: (sw, sz),
+            deviation_in_se: ((mw - m.omega_rad_per_s) / sw, (mz - m.zeta) / sz),
+            at_boundary: est.iter().filter(|x| x.1 < 1e-6).count(),
+            runs: est.len(),
+            estimates: est,
+        });
+    }
+    let lines: Vec<String> = checks
+        .iter()
+        .map(|c| {
+            format!(
+                "{}: I* minimum ω = {} rad/s, ζ = {}; Monte-Carlo mean ω = {} ± {}, ζ = {} ± {} (standard errors), i.e. {} and {} SE from the minimum; {} of {} runs end on the stability boundary ζ → 0",
+                c.filter,
+                short(c.el_minimum.0, 7),
+                short(c.el_minimum.1, 5),
+                short(c.mean.0, 7),
+                short(c.se.0, 2),
+                short(c.mean.1, 5),
+                short(c.se.1, 2),
+                short(c.deviation_in_se.0, 2),
+                short(c.deviation_in_se.1, 2),
+                c.at_boundary,
+                c.runs
+            )
+        })
+        .collect();
+    let about = format!(
+        "Monte-Carlo check of the expected-likelihood biases (ACOSS-16 Figs 4-5, 4-6, Section 4): the baseline roll axis (7 modes) at 200 Hz, W = 0.01 U₁, U₁ = 4e-2, R₁ = 1e-14, 300 s, a one-mode model at mode 9 (ω, ζ identified; b at the truth's, as in the sweeps), {seeds} seeds each. {}. The spread of the runs is far wider than the curvature of I* predicts (the residual of a one-mode model holds the six unmodelled modes' response, which is coloured, not white), so the test is on the means.",
+        lines.join(". ")
+    );
+    let runs: Vec<(String, Vec<(f64, f64)>, (f64, f64))> = checks.iter().map(|c| (c.filter.clone(), c.estimates.clone(), c.el_minimum)).collect();
+    let record = json!({"design": design, "seeds": seeds, "checks": checks.iter().map(|c| json!({
+        "filter": c.filter, "el_minimum": c.el_minimum, "mean": c.mean, "se": c.se, "deviation_in_se": c.deviation_in_se,
+        "at_boundary": c.at_boundary, "runs": c.runs})).collect::<Vec<_>>()});
+    Ok((bias_study("Identification Monte Carlo: biases against the expected-likelihood minima, roll axis", about, &runs, (w_t, z_t), record), checks))
+}
+
+/// `ident-add-one-mode` (ACOSS-16 Fig. 6-3): modes added one at a time from low to high
+/// frequency up to 10, I per model order, on a record of the first 10 advanced modes
+/// (TS2, rate, 300 s, seed 1), the estimates compared with all 10 modes at once. (On the
+/// 21-mode truth a stage whose new mode meets a cluster of missing modes crawls: Newton–
+/// Raphson did not converge in 300 iterations, so that record is not used.)
+pub fn add_one_mode(advanced: &ModalModel) -> Result<(FigureStudy<Value>, Identification, Identification, Vec<f64>), MleError> {
+    let design = advanced_design();
+    let start = advanced_first(advanced, 10, OutputKind::Rate);
+    let base = IdentifyOptions {
+        r0: Some(design.r0),
+        ..IdentifyOptions::output_error()
+    };
+    let add_opts = IdentifyOptions { method: Method::AddOneMode, ..base.clone() };
+    let exp10 = crate::mle::experiment::simulate(&start, &design)?;
+    let add = identify(&exp10, &start, &add_opts)?;
+    let all = identify(&exp10, &start, &base)?;
+    let diffs: Vec<f64> = (0..add.estimate.len()).map(|p| (add.estimate[p] - all.estimate[p]).abs() / all.sigma[p]).collect();
+    let worst = diffs.iter().cloned().fold(0.0, f64::max);
+    let within = diffs.iter().filter(|d| **d <= 1.0).count();
+    let settings = json!({"filter": "no filter (output error)", "method": "add-one-mode", "design": design});
+    let mut st = identification_study(&add, &start, Some(&start), &exp10, "simulated record of the first 10 advanced modes (seed 1)", settings);
+    st.caption = "Add one mode at a time: I per identification-model order (Fig. 6-3)".into();
+    st.about_md = format!(
+        "ACOSS-16 Section 6, \"Add One Mode at a Time\" and Fig. 6-3: Test Signal 2, rate sensors, Table 3-2 intensities, no process noise, 300 s, seed 1; the first 10 modes of the advanced concept added one at a time from low to high frequency, only the new mode's parameters estimated at each step (started at the truth's values). I per order: {} (the report's curve levels off because its isolator modes are missing; here the record has exactly the 10 modes, so I falls to the noise level at order 10). Against all 10 modes at once from the same record: {} of {} parameters agree within one standard deviation of the all-at-once estimate, the largest difference is {} σ (I {} against {}). {}",
+        add.stages.iter().map(|s| short(s.value, 7)).collect::<Vec<_>>().join(", "),
+        within,
+        diffs.len(),
+        short(worst, 3),
+        short(add.value, 8),
+        short(all.value, 8),
+        st.about_md
+    );
+    st.record["ten_mode_truth"] = json!({"add_one_mode_value": add.value, "all_at_once_value": all.value,
+        "difference_in_sigma": diffs, "within_one_sigma": within, "stages": add.stages});
+    Ok((st, add, all, diffs))
+}
