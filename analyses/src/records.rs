@@ -272,6 +272,20 @@ pub fn parse_csv(text: &str, source: &str, dt_s: Option<f64>) -> Result<Record, 
     })
 }
 
+/// The `# key = value` comment lines of a record (the design `acoss simulate` writes),
+/// in file order; other comments are skipped.
+pub fn comment_values(text: &str) -> Vec<(String, String)> {
+    text.lines()
+        .filter_map(|l| l.trim().strip_prefix('#'))
+        .filter_map(|l| {
+            let (k, v) = l.split_once('=')?;
+            let k = k.trim();
+            (!k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+                .then(|| (k.to_string(), v.trim().to_string()))
+        })
+        .collect()
+}
+
 /// The record as CSV text with a `time (s)` column (read back by [`parse_csv`]).
 pub fn to_csv(r: &Record) -> String {
     let mut s = String::from("time (s)");

@@ -76,6 +76,128 @@ pub enum Command {
         after_help = "Example:\n  acoss ocm simulate --task examples/ocm/pursuit-k-s.toml --out ocm-data\n  acoss ocm identify --task examples/ocm/pursuit-k-s-start.toml --covariance ocm-data/covariance.csv --sigma ocm-data/sigma.csv --describing-function ocm-data/describing-function.csv --out ocm-demo"
     )]
     Ocm(OcmArgs),
+    /// Simulate an identification experiment on a truth model (ACOSS-16's identification
+    /// simulation): writes <out>/record.csv (time, inputs, outputs, units in the header),
+    /// <out>/record.uff (universal dataset 58, one per channel) and <name>.rrd/.png/.csv/.json.
+    #[command(
+        after_help = "Examples:\n  acoss simulate --model acoss2-advanced --test-signal ts2 --output rate --duration 60 --out sim-demo\n  acoss simulate --model acoss2-baseline --r0 0 --w0 0 --duration 10 --out sim-noise-free"
+    )]
+    Simulate(SimulateArgs),
+    /// Identify ω², 2ζω, b, c of a start model from a record by maximum likelihood (with or
+    /// without a Kalman filter): writes <out>/identified.toml and <name>.rrd/.png/.csv/.json.
+    #[command(
+        after_help = "Examples:\n  acoss simulate --model acoss2-advanced --test-signal ts2 --output rate --duration 60 --out sim-demo\n  acoss identify sim-demo/record.csv --model acoss2-advanced --modes 9,10,14 --truth acoss2-advanced --out ident-demo"
+    )]
+    Identify(IdentifyArgs),
+}
+
+/// `acoss simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Truth model: file (TOML/JSON, UFF, OP4, MAT as `acoss model import` reads) or embedded id.
+    #[arg(long, value_name = "MODEL")]
+    pub model: String,
+    /// Test signal at the actuators: ts1 (white torque) or ts2 (its derivative).
+    #[arg(long = "test-signal", value_enum, default_value = "ts1")]
+    pub test_signal: crate::context::TestSignalArg,
+    /// What the sensors measure.
+    #[arg(long, value_enum, default_value = "position")]
+    pub output: crate::context::OutputArg,
+    /// Sample rate in Hz (default 200, Table 3-2). Range: 1e-2 .. 1e6 Hz.
+    #[arg(value_parser = crate::ranges::sample_rate, long = "sample-rate", value_name = "HZ", default_value_t = 200.0)]
+    pub sample_rate_hz: f64,
+    /// Record length in seconds (default 300, the report's T_ID). Range: 1e-3 .. 1e6 s.
+    #[arg(value_parser = crate::ranges::duration, long, value_name = "SECONDS", default_value_t = 300.0)]
+    pub duration: f64,
+    /// Test-signal intensity U at the test signal's level (default: Table 3-2's U1 or U2). Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY")]
+    pub u0: Option<f64>,
+    /// Measurement-noise intensity R at the sensor's level (default: Table 3-2's R1, R2, R3; 0 = none). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY")]
+    pub r0: Option<f64>,
+    /// Process-noise (actuator-error) intensity W, shaped like the test signal (default: from --actuator-error). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", conflicts_with = "actuator_error")]
+    pub w0: Option<f64>,
+    /// Actuator error as an rms fraction of the test signal: W = F²·U (default 0.1, the report's 10 %). Range: 0 .. 1.
+    #[arg(value_parser = crate::ranges::unit_fraction, long = "actuator-error", value_name = "F")]
+    pub actuator_error: Option<f64>,
+    /// Quantisation step of the outputs (0 = none). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "STEP", default_value_t = 0.0)]
+    pub quantization: f64,
+    /// Seed of the random generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
+}
+
+/// Filter of `acoss identify`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FilterArg {
+    /// Output error (the report's Section 5 MLE without a filter).
+    None,
+    /// Steady-state Kalman filter (innovations, Section 4).
+    Kalman,
+}
+
+/// Procedure of `acoss identify`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// All modes at once.
+    All,
+    /// One mode at a time (5-40), sweeps until nothing moves by 0.1 σ.
+    OneMode,
+    /// Add one mode at a time from low to high frequency (Fig. 6-3).
+    AddOneMode,
+}
+
+/// Parameter kinds of `--free`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FreeArg {
+    /// ω².
+    W2,
+    /// 2ζω.
+    #[value(name = "2zw")]
+    TwoZetaOmega,
+    /// The influence coefficients b, c (or cb).
+    Influence,
+}
+
+/// `acoss identify`.
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// Record: CSV with a time column, then columns named as the model's inputs and outputs.
+    pub record: PathBuf,
+    /// Start (identification) model: file or embedded id; its modes and values are the start.
+    #[arg(long, value_name = "MODEL")]
+    pub model: String,
+    /// Filter.
+    #[arg(long, value_enum, default_value = "none")]
+    pub filter: FilterArg,
+    /// Procedure.
+    #[arg(long, value_enum, default_value = "all")]
+    pub method: MethodArg,
+    /// Identified modes (ids, comma-separated; default: all); the others are identified as
+    /// fixed (their values stay).
+    #[arg(long, value_delimiter = ',', value_name = "ID,…")]
+    pub modes: Option<Vec<u32>>,
+    /// Identified parameter kinds (default: all).
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub free: Option<Vec<FreeArg>>,
+    /// Measurement-noise intensity R (default: the record's `# r0` comment if > 0, else
+    /// estimated from the residuals; the filter needs it). Range: 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY")]
+    pub r0: Option<f64>,
+    /// Process-noise intensity the filter assumes (default: the record's `# w0` comment). Range: 0 or 1e-30 .. 1e30.
+    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY")]
+    pub w0: Option<f64>,
+    /// A truth model to draw beside the start and the estimate (optional).
+    #[arg(long, value_name = "MODEL")]
+    pub truth: Option<String>,
+    /// Outputs.
+    #[command(flatten)]
+    pub out: VerbOut,
 }
 
 /// Where a verb writes its files.

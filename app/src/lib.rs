@@ -110,6 +110,8 @@ pub fn run(cli: cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Era(a) => cmd::verbs::era(a, out),
         cli::Command::Modes(a) => cmd::verbs::modes(a, out),
         cli::Command::Ocm(a) => cmd::ocm::run(a, out),
+        cli::Command::Simulate(a) => cmd::records::simulate(a, out),
+        cli::Command::Identify(a) => cmd::records::identify(a, out),
         cli::Command::Inspect(a) => cmd::files::inspect(a, out),
         cli::Command::Verify(a) => cmd::files::verify(&a.dir, out),
     }

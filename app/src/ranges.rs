@@ -138,3 +138,13 @@ mod tests {
         assert!(super::bandwidth("nan").is_err());
     }
 }
+
+/// `--duration` (s): 1e-3 .. 1e6.
+pub fn duration(s: &str) -> Result<f64, String> {
+    within(s, 1e-3, 1e6, false, "s")
+}
+
+/// `--actuator-error`: 0 .. 1 (an rms fraction of the test signal).
+pub fn unit_fraction(s: &str) -> Result<f64, String> {
+    within(s, 0.0, 1.0, true, "")
+}

@@ -195,7 +195,15 @@ fn draw_data(
             let st = stroke(*color, *width);
             for s in strips {
                 let pts: Vec<(i32, i32)> = s.iter().map(|q| px(m.apply(*q))).collect();
-                area.draw(&PathElement::new(pts, st)).map_err(draw_err(id))?;
+                if st.stroke_width > 1 && pts.len() > 2 {
+                    // A wide path's mitred joins spike far beyond the data at sharp turns
+                    // (noise records): draw the segments without joins.
+                    for w in pts.windows(2) {
+                        area.draw(&PathElement::new(w.to_vec(), st)).map_err(draw_err(id))?;
+                    }
+                } else {
+                    area.draw(&PathElement::new(pts, st)).map_err(draw_err(id))?;
+                }
             }
         }
         DataItem::Points {

@@ -178,6 +178,12 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
         let (name, _) = &hdr[1 + exp.n_in + j];
         py.curves.push(Curve::series(j, name.clone(), format!("y_{}", j + 1), (0..drawn).map(|k| exp.y[k * exp.n_out + j]).collect()));
     }
+    for p in [&mut pu, &mut py] {
+        let m = p.curves.iter().flat_map(|c| c.y.iter()).fold(0.0f64, |a, b| a.max(b.abs()));
+        if m > 0.0 {
+            p.y_range_hint = Some((-1.05 * m, 1.05 * m));
+        }
+    }
     let time = LinePlot {
         x: Quantity::time_s(),
         x_scale: Scale::Linear,
@@ -189,7 +195,10 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
     let omega = omega_grid(&model, exp);
     let sv = singular_values(&model, &omega);
     let k = exp.n_in.min(exp.n_out);
-    let est = h1_estimate(exp, &omega, 16_384);
+    // Segments: the largest power of two ≤ N/8 (at least 15 half-overlapping segments,
+    // so that S_uu has full rank for up to 7 inputs), at most 16384.
+    let seg = (1usize << (usize::BITS - 1 - (n / 8).max(16).leading_zeros())).min(16_384);
+    let est = h1_estimate(exp, &omega, seg);
     let mut pg = sigma_panel("sigma", "Singular values: estimated from the record (H1, Welch) and the truth's σ(G)", &hdr[1 + exp.n_in].1);
     let mut est_sv = vec![vec![f64::NAN; omega.len()]; k];
     for (i, g) in est.iter().enumerate() {
@@ -215,7 +224,7 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
         timeline: Timeline::None,
     };
     let about = format!(
-        "Identification experiment (ACOSS-16 Recommendations, \"an identification simulation\"): truth `{truth_source}` ({} modes), {} at the actuators (U = {}), process noise W = {} shaped like the test signal, measurement noise R = {} at the {} level, {} Hz for {} s ({} samples), quantisation {}, seed {}. The structure is at rest at t = 0. The time histories show the first {} samples; the record holds all. The spectra: H1 estimate G = S_yu S_uu⁻¹ (Hann segments of 16384 samples, half overlap) against the truth's σ(G).",
+        "Identification experiment (ACOSS-16 Recommendations, \"an identification simulation\"): truth `{truth_source}` ({} modes), {} at the actuators (U = {}), process noise W = {} shaped like the test signal, measurement noise R = {} at the {} level, {} Hz for {} s ({} samples), quantisation {}, seed {}. The structure is at rest at t = 0. The time histories show the first {} samples; the record holds all. The spectra: H1 estimate G = S_yu S_uu⁻¹ (Hann segments of {} samples, half overlap) against the truth's σ(G).",
         truth.n_modes(),
         design.test_signal.label(),
         short(design.u0, 4),
@@ -227,7 +236,8 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
         n,
         if design.quantization > 0.0 { short(design.quantization, 4) } else { "none".into() },
         design.seed,
-        drawn
+        drawn,
+        seg
     );
     FigureStudy {
         caption: "Identification experiment: time histories and spectra".into(),

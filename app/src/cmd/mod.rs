@@ -4,6 +4,7 @@ pub mod files;
 pub mod list;
 pub mod model;
 pub mod ocm;
+pub mod records;
 pub mod reproduce;
 pub mod run;
 pub mod table;
