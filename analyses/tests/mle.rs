@@ -120,15 +120,31 @@ fn the_filter_with_no_process_noise_is_output_error() {
     let lay = Layout::new(&start, None, None).unwrap();
     let r = vec![1e-12; 3];
     let a = lay.start();
-    let oe = DataCriterion::new(lay.clone(), &exp, r.clone(), Filter::None).unwrap().evaluate_full(&a).unwrap().ev;
-    let kf = DataCriterion::new(lay, &exp, r, Filter::Kalman { w0: 0.0 }).unwrap().evaluate_full(&a).unwrap().ev;
-    assert!((oe.value - kf.value).abs() <= 1e-10 * oe.value.abs(), "{} vs {}", oe.value, kf.value);
+    let oe = DataCriterion::new(lay.clone(), &exp, r.clone(), Filter::None)
+        .unwrap()
+        .evaluate_full(&a)
+        .unwrap()
+        .ev;
+    let kf = DataCriterion::new(lay, &exp, r, Filter::Kalman { w0: 0.0 })
+        .unwrap()
+        .evaluate_full(&a)
+        .unwrap()
+        .ev;
+    assert!(
+        (oe.value - kf.value).abs() <= 1e-10 * oe.value.abs(),
+        "{} vs {}",
+        oe.value,
+        kf.value
+    );
     let (ho, hk) = (oe.hessian.unwrap(), kf.hessian.unwrap());
     for p in 0..a.len() {
         let s = ho[(p, p)].sqrt();
         assert!((oe.gradient[p] - kf.gradient[p]).abs() <= 1e-9 * s * (oe.value.abs().sqrt() + 1.0));
         for q in 0..a.len() {
-            assert!((ho[(p, q)] - hk[(p, q)]).abs() <= 1e-9 * s * ho[(q, q)].sqrt(), "H[{p},{q}]");
+            assert!(
+                (ho[(p, q)] - hk[(p, q)]).abs() <= 1e-9 * s * ho[(q, q)].sqrt(),
+                "H[{p},{q}]"
+            );
         }
     }
 }

@@ -27,11 +27,15 @@ fn advanced() -> ModalModel {
 /// and bounds the failure at 5 SE so that a regression is still caught.
 #[test]
 fn roll_axis_means_equal_the_expected_likelihood_minima() {
-    let (_, checks) = monte_carlo_roll(&baseline(), 50, &|| {}).unwrap();
+    let (_, checks) = monte_carlo_roll(&baseline(), 50, 1, &|| {}).unwrap();
     assert_eq!(checks.len(), 2);
     let (oe, kf) = (&checks[0], &checks[1]);
     assert_eq!((oe.runs, kf.runs), (50, 50));
-    assert!(oe.deviation_in_se.0.abs() <= 3.0 && oe.deviation_in_se.1.abs() <= 3.0, "{:?}", oe.deviation_in_se);
+    assert!(
+        oe.deviation_in_se.0.abs() <= 3.0 && oe.deviation_in_se.1.abs() <= 3.0,
+        "{:?}",
+        oe.deviation_in_se
+    );
     assert!(kf.deviation_in_se.0.abs() <= 3.0, "{:?}", kf.deviation_in_se);
     assert!(kf.deviation_in_se.1.abs() <= 5.0, "{:?}", kf.deviation_in_se);
     // The two minima differ as Figs 4-5/4-6 say: the filter biases ζ low (−7.5 %).
@@ -53,14 +57,22 @@ fn roll_axis_means_equal_the_expected_likelihood_minima() {
 /// close pair 9/10 (1.99 and 2.09 rad/s); (b), exact for the sampled experiment, agrees.
 #[test]
 fn advanced_monte_carlo_matches_the_exact_analysis() {
-    let (_, cmp) = monte_carlo_advanced(&advanced(), 50, &|| {}).unwrap();
+    let (_, cmp) = monte_carlo_advanced(&advanced(), 50, 1, &|| {}).unwrap();
     let checked: Vec<_> = cmp.iter().filter(|c| c.checked).collect();
     assert!(checked.len() >= 40, "{} checked", checked.len());
     let inside = |f: &dyn Fn(&&&acoss_analyses::studies::records::Comparison) -> bool| checked.iter().filter(f).count();
     let fisher = inside(&|c| (0.8..=1.25).contains(&c.ratio_fisher));
     let exact = inside(&|c| (0.8..=1.25).contains(&c.ratio));
-    assert!(fisher as f64 >= 0.9 * checked.len() as f64, "Fisher: {fisher} of {}", checked.len());
-    assert!(exact as f64 >= 0.75 * checked.len() as f64, "exact analysis: {exact} of {}", checked.len());
+    assert!(
+        fisher as f64 >= 0.9 * checked.len() as f64,
+        "Fisher: {fisher} of {}",
+        checked.len()
+    );
+    assert!(
+        exact as f64 >= 0.75 * checked.len() as f64,
+        "exact analysis: {exact} of {}",
+        checked.len()
+    );
     // Damping and influence parameters follow the exact analysis except near the close pair.
     for c in &checked {
         assert!(c.ratio > 0.5 && c.ratio < 3.0, "{}: {}", c.parameter, c.ratio);
@@ -68,19 +80,34 @@ fn advanced_monte_carlo_matches_the_exact_analysis() {
     }
 }
 
-/// Add one mode at a time (Fig. 6-3): I falls with every added mode. The report's second
-/// finding — the same estimates as all modes at once — does not hold on this record
-/// (TS2 and rate sensors make the higher modes dominate; a mode estimated before they are
-/// modelled absorbs their response): observed I 1357 against −34 for all at once, no
-/// parameter within one σ. The test asserts the monotone I and that all at once is better.
+/// Add one mode at a time (Fig. 6-3) on a TS1/position record of the first 10 advanced
+/// modes: I falls with every added mode and levels off, and the final I equals all modes
+/// at once to 1e-4 (observed −38.9097 against −38.9105). The estimates agree within one
+/// σ for 55 of 70 parameters (the report: "essentially the same results"); the others are
+/// in modes 9, 10 and 14 (up to 270 σ for mode 9's c₃): mode 9 is estimated before its
+/// neighbour at 5 % distance is in the model — the report's own caveat that some modes
+/// must be added two or three at a time. The test asserts ≥ 50 of 70 and that every
+/// parameter beyond 1 σ belongs to those modes.
 #[test]
 fn add_one_mode_lowers_i_with_every_mode() {
     let (_, add, all, diffs) = add_one_mode(&advanced()).unwrap();
     let v: Vec<f64> = add.stages.iter().map(|s| s.value).collect();
     assert_eq!(v.len(), 10);
     assert!(v.windows(2).all(|w| w[1] < w[0]), "{v:?}");
-    assert!(all.value < add.value);
+    assert!(
+        (add.value - all.value).abs() <= 1e-4 * all.value.abs(),
+        "{} vs {}",
+        add.value,
+        all.value
+    );
     assert_eq!(diffs.len(), 70);
+    let within = diffs.iter().filter(|d| **d <= 1.0).count();
+    assert!(within >= 50, "{within} of 70 within 1 σ");
+    for (p, d) in diffs.iter().enumerate() {
+        if *d > 1.0 {
+            assert!([9, 10, 14].contains(&add.ids[p].mode), "{:?}: {d} σ", add.ids[p]);
+        }
+    }
 }
 
 /// The report's claim after (5-29): the two-step procedure converges from ½ to 2 times
@@ -98,7 +125,15 @@ fn convergence_of_the_two_step_procedure() {
         start.modes.iter_mut().find(|m| m.id == 9).unwrap().omega_rad_per_s *= f;
         let lik = ExpectedLikelihood::new(&truth, &start, &ExactOptions::position(4e-2, 1e-14)).unwrap();
         let m = two_step(&lik, &lik.initial_alpha(), &MinimizeOptions::default()).unwrap();
-        let p = lik.params().iter().position(|p| p.mode == 9 && p.kind == ParamKind::Omega2).unwrap();
-        assert!((m.alpha[p].sqrt() / 1.9936 - 1.0).abs() < 1e-8, "f = {f}: ω₉ = {}", m.alpha[p].sqrt());
+        let p = lik
+            .params()
+            .iter()
+            .position(|p| p.mode == 9 && p.kind == ParamKind::Omega2)
+            .unwrap();
+        assert!(
+            (m.alpha[p].sqrt() / 1.9936 - 1.0).abs() < 1e-8,
+            "f = {f}: ω₉ = {}",
+            m.alpha[p].sqrt()
+        );
     }
 }

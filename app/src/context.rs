@@ -95,9 +95,13 @@ pub struct AnalysisOptions {
     /// unstable on purpose; default 1). Range: magnitude 1e-6 .. 1e6.
     #[arg(value_parser = crate::ranges::gain_scale, long = "gain-scale", value_name = "FACTOR", allow_negative_numbers = true)]
     pub gain_scale: Option<f64>,
-    /// CASES items: seed of the simulated sensor noise (default 1).
+    /// CASES items: seed of the simulated sensor noise (default 1); identification Monte
+    /// Carlos: the first experiment's seed (default 1).
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Identification Monte Carlos: number of seeded experiments (default 50). Range: 3 .. 10000.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(3..=10_000))]
+    pub seeds: Option<u32>,
     /// CASES items: ERA realisation order per mode's tests (default 20; even, 2..=40).
     #[arg(long = "era-order", value_name = "N")]
     pub era_order: Option<usize>,
@@ -154,11 +158,13 @@ pub enum Opt {
     EraOrder,
     /// `--lqr-weight`.
     LqrWeight,
+    /// `--seeds`.
+    Seeds,
 }
 
 impl Opt {
     /// Every option, in `--help` order.
-    pub const ALL: [Opt; 21] = [
+    pub const ALL: [Opt; 22] = [
         Opt::Model,
         Opt::TId,
         Opt::U0,
@@ -180,6 +186,7 @@ impl Opt {
         Opt::Seed,
         Opt::EraOrder,
         Opt::LqrWeight,
+        Opt::Seeds,
     ];
     /// The identification-experiment options (test signal, noise intensities, T_ID).
     pub const NOISE: [Opt; 6] = [Opt::TId, Opt::U0, Opt::R0, Opt::W0, Opt::TestSignal, Opt::Output];
@@ -210,6 +217,7 @@ impl Opt {
             Opt::Seed => "--seed",
             Opt::EraOrder => "--era-order",
             Opt::LqrWeight => "--lqr-weight",
+            Opt::Seeds => "--seeds",
         }
     }
 
@@ -237,6 +245,7 @@ impl Opt {
             Opt::Seed => o.seed.is_some(),
             Opt::EraOrder => o.era_order.is_some(),
             Opt::LqrWeight => o.lqr_weight.is_some(),
+            Opt::Seeds => o.seeds.is_some(),
         }
     }
 }

@@ -124,6 +124,16 @@ pub fn factor(s: &str) -> Result<f64, String> {
     within(s, 1e-3, 1e3, false, "")
 }
 
+/// `--duration` (s): 1e-3 .. 1e6.
+pub fn duration(s: &str) -> Result<f64, String> {
+    within(s, 1e-3, 1e6, false, "s")
+}
+
+/// `--actuator-error`: 0 .. 1 (an rms fraction of the test signal).
+pub fn unit_fraction(s: &str) -> Result<f64, String> {
+    within(s, 0.0, 1.0, true, "")
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -137,14 +147,4 @@ mod tests {
         assert!(super::gain_scale("1e308").is_err());
         assert!(super::bandwidth("nan").is_err());
     }
-}
-
-/// `--duration` (s): 1e-3 .. 1e6.
-pub fn duration(s: &str) -> Result<f64, String> {
-    within(s, 1e-3, 1e6, false, "s")
-}
-
-/// `--actuator-error`: 0 .. 1 (an rms fraction of the test signal).
-pub fn unit_fraction(s: &str) -> Result<f64, String> {
-    within(s, 0.0, 1.0, true, "")
 }

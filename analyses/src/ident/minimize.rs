@@ -223,7 +223,16 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
             .map(|p| step[p].abs() / alpha[p].abs().max(f64::MIN_POSITIVE))
             .fold(0.0, f64::max);
         if scaled_step < opts.step_tol * j_scale.sqrt() || scaled_grad == 0.0 || stagnant || relative_step < 1e-12 {
-            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
+            return finish(
+                lik,
+                alpha,
+                value,
+                value_start,
+                gradient_iterations,
+                it,
+                scaled_grad,
+                history,
+            );
         }
         prev_step = scaled_step;
         // Backtracking: accept the first step that does not increase J.
@@ -234,7 +243,16 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
             let v = lik.value(&trial);
             if v == value {
                 // The full Newton step changes J by nothing: at the minimum to rounding.
-                return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
+                return finish(
+                    lik,
+                    alpha,
+                    value,
+                    value_start,
+                    gradient_iterations,
+                    it,
+                    scaled_grad,
+                    history,
+                );
             }
             if v.is_finite() && v < value {
                 alpha = trial;
@@ -252,12 +270,30 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
         }
         if !accepted {
             // J cannot be decreased along the Newton direction: at the minimum to rounding.
-            return finish(lik, alpha, value, value_start, gradient_iterations, it, scaled_grad, history);
+            return finish(
+                lik,
+                alpha,
+                value,
+                value_start,
+                gradient_iterations,
+                it,
+                scaled_grad,
+                history,
+            );
         }
     }
     if opts.accept_at_limit {
         let g = lik.evaluate(&alpha, false).gradient;
-        return finish(lik, alpha, value, value_start, gradient_iterations, opts.max_nr, g.iter().map(|x| x.abs()).fold(0.0, f64::max), history);
+        return finish(
+            lik,
+            alpha,
+            value,
+            value_start,
+            gradient_iterations,
+            opts.max_nr,
+            g.iter().map(|x| x.abs()).fold(0.0, f64::max),
+            history,
+        );
     }
     Err(IdentError::NoConvergence(format!(
         "Newton–Raphson did not converge in {} iterations (J = {value:.6e})",

@@ -23,14 +23,14 @@
 //! actuators). The gradient includes the filter's dependence on $\alpha$: differentiating
 //! the Riccati equation in its Joseph form (stationary in $L$ at the optimum),
 //! $$\partial P = \bar A\,\partial P\,\bar A^T + (\partial A - L\,\partial C)P\bar A^T
-//!   + \bar AP(\partial A - L\,\partial C)^T + \partial B\,W_dB^T + BW_d\,\partial B^T,\quad \bar A = A - LC,$$
+//! \;+\; \bar AP(\partial A - L\,\partial C)^T + \partial B\,W_dB^T + BW_d\,\partial B^T,\quad \bar A = A - LC,$$
 //! one Stein equation per parameter, then $\partial S$, $\partial L$ and the innovation
 //! sensitivities $\partial e_k$ by recursion. Hessian:
 //! $\frac1N\sum\partial e^TS^{-1}\partial e + \tfrac12\operatorname{tr}(S^{-1}\partial S\,S^{-1}\partial S)$.
 
+use super::MleError;
 use super::experiment::{Experiment, sensed};
 use super::layout::{Layout, ModeValues, Slot};
-use super::MleError;
 use crate::ident::Structure;
 use crate::ident::exact::Evaluation;
 use crate::ident::minimize::Criterion;
@@ -130,7 +130,11 @@ impl<'a> DataCriterion<'a> {
             )));
         }
         if r_d.len() != exp.n_out || r_d.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-            return Err(MleError::option("r0", r_d.first().copied().unwrap_or(0.0), "the measurement-noise variance must be finite and > 0"));
+            return Err(MleError::option(
+                "r0",
+                r_d.first().copied().unwrap_or(0.0),
+                "the measurement-noise variance must be finite and > 0",
+            ));
         }
         if let Filter::Kalman { w0 } = filter
             && !(w0.is_finite() && w0 >= 0.0)
@@ -327,7 +331,9 @@ impl<'a> DataCriterion<'a> {
                     / nf
             })
             .collect();
-        let residual_var: Vec<f64> = (0..no).map(|j| (0..n).map(|i| e[(i, j)].powi(2)).sum::<f64>() / nf).collect();
+        let residual_var: Vec<f64> = (0..no)
+            .map(|j| (0..n).map(|i| e[(i, j)].powi(2)).sum::<f64>() / nf)
+            .collect();
         let value = self.log_det_r() + 0.5 * residual_var.iter().zip(&rinv).map(|(a, b)| a * b).sum::<f64>();
         Ok(DataEvaluation {
             ev: Evaluation {
@@ -474,7 +480,10 @@ impl<'a> DataCriterion<'a> {
         let mut dl = Vec::with_capacity(np);
         for [da, db, dc, _] in derivs.iter().take(np) {
             let dabar = da - l * dc;
-            let m = &dabar * p * abar.transpose() + abar * p * dabar.transpose() + db * &wd * b.transpose() + &b * &wd * db.transpose();
+            let m = &dabar * p * abar.transpose()
+                + abar * p * dabar.transpose()
+                + db * &wd * b.transpose()
+                + &b * &wd * db.transpose();
             let dp = dlyap(abar, &m)?;
             let dsp = dc * p * c.transpose() + &c * &dp * c.transpose() + &c * p * dc.transpose();
             let dlp = (da * p * c.transpose() + &a * &dp * c.transpose() + &a * p * dc.transpose() - l * &dsp) * &sinv;
@@ -671,7 +680,14 @@ impl Criterion for DataCriterion<'_> {
         one.layout.slots = vec![self.layout.slots[p]];
         one.layout.ids = vec![self.layout.ids[p]];
         match one.evaluate_full(&[alpha[p]]) {
-            Ok(d) => (d.ev.gradient[0], if curvature { d.ev.hessian.map_or(0.0, |h| h[(0, 0)]) } else { 0.0 }),
+            Ok(d) => (
+                d.ev.gradient[0],
+                if curvature {
+                    d.ev.hessian.map_or(0.0, |h| h[(0, 0)])
+                } else {
+                    0.0
+                },
+            ),
             Err(_) => (0.0, 0.0),
         }
     }

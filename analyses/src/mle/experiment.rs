@@ -94,7 +94,11 @@ impl Design {
                 Err(MleError::option(
                     field,
                     v,
-                    if zero_ok { "must be finite and ≥ 0" } else { "must be finite and > 0" },
+                    if zero_ok {
+                        "must be finite and ≥ 0"
+                    } else {
+                        "must be finite and > 0"
+                    },
                 ))
             }
         };
@@ -159,7 +163,7 @@ impl Normals {
         }
     }
     /// The next standard normal deviate.
-    pub fn next(&mut self) -> f64 {
+    pub fn draw(&mut self) -> f64 {
         if let Some(x) = self.spare.take() {
             return x;
         }
@@ -196,7 +200,8 @@ pub fn simulate(truth: &ModalModel, design: &Design) -> Result<Experiment, MleEr
         .modes
         .iter()
         .map(|m| {
-            let (a, b) = mode_zoh(m.omega_rad_per_s, m.zeta, t).map_err(|e| MleError::InvalidModel(format!("mode {}: {e}", m.id)))?;
+            let (a, b) = mode_zoh(m.omega_rad_per_s, m.zeta, t)
+                .map_err(|e| MleError::InvalidModel(format!("mode {}: {e}", m.id)))?;
             let c = if truth.ilas { m.b.clone() } else { m.c.clone() };
             Ok((a, b, m.b.clone(), c, m.omega_rad_per_s.powi(2), m.two_zeta_omega()))
         })
@@ -212,7 +217,7 @@ pub fn simulate(truth: &ModalModel, design: &Design) -> Result<Experiment, MleEr
     let mut act = vec![0.0; ni];
     for _ in 0..n {
         for l in 0..ni {
-            let (v, e) = (su * rng.next(), sw * rng.next());
+            let (v, e) = (su * rng.draw(), sw * rng.draw());
             let (uk, wk) = if ts2 {
                 let r = ((v - prev_v[l]) / t, (e - prev_e[l]) / t);
                 prev_v[l] = v;
@@ -238,7 +243,7 @@ pub fn simulate(truth: &ModalModel, design: &Design) -> Result<Experiment, MleEr
             ];
         }
         for v in yk.iter_mut() {
-            *v += sr * rng.next();
+            *v += sr * rng.draw();
             if design.quantization > 0.0 {
                 *v = (*v / design.quantization).round() * design.quantization;
             }

@@ -123,7 +123,9 @@ impl Layout {
             }
         }
         if slots.is_empty() {
-            return Err(MleError::InvalidModel("no parameter is free (check --free and --modes)".into()));
+            return Err(MleError::InvalidModel(
+                "no parameter is free (check --free and --modes)".into(),
+            ));
         }
         Ok(Layout {
             structure,

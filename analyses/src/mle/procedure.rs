@@ -288,7 +288,11 @@ pub fn identify(exp: &Experiment, start: &ModalModel, opts: &IdentifyOptions) ->
         let lay = Layout::new(&current, opts.free.as_deref(), opts.modes.as_deref())?;
         let c = DataCriterion::new(lay.clone(), exp, r_d.clone(), opts.filter)?;
         let new = floor_r(exp, &c.evaluate_full(&lay.start())?.residual_var);
-        let change = new.iter().zip(&r_d).map(|(a, b)| (a / b - 1.0).abs()).fold(0.0, f64::max);
+        let change = new
+            .iter()
+            .zip(&r_d)
+            .map(|(a, b)| (a / b - 1.0).abs())
+            .fold(0.0, f64::max);
         r_d = new;
         if change < 0.05 || round + 1 == rounds {
             break;
@@ -570,11 +574,8 @@ pub fn truth_values(truth: &ModalModel, lay: &Layout) -> Vec<Option<f64>> {
             let start = &lay.base[k];
             // Scale of the eliminated element (non-ILAS): b·γ, c/γ keep cbᵀ.
             let gamma = if lay.structure == Structure::NonIlas {
-                let elim = crate::ident::approx::choose_elimination(
-                    &lay.source.modes[k].b,
-                    &lay.source.modes[k].c,
-                )
-                .kind;
+                let elim =
+                    crate::ident::approx::choose_elimination(&lay.source.modes[k].b, &lay.source.modes[k].c).kind;
                 match elim {
                     ParamKind::B(l) if m.b[l] != 0.0 => start.b[l] / m.b[l],
                     ParamKind::C(j) if m.c[j] != 0.0 => m.c[j] / start.c[j],

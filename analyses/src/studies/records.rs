@@ -20,6 +20,8 @@ use serde_json::{Value, json};
 
 /// Samples of a time history drawn (the record itself holds every sample).
 pub const MAX_DRAWN_SAMPLES: usize = 20_000;
+/// Most modes drawn per iteration panel of `acoss identify` (legends must fit).
+pub const MAX_MODE_CURVES: usize = 5;
 
 fn level_unit(unit: &str, kind: OutputKind) -> String {
     match kind {
@@ -66,11 +68,11 @@ pub fn h1_estimate(exp: &Experiment, omega: &[f64], seg: usize) -> Vec<Option<Ve
                 for k in 0..seg {
                     let r = rot[k] * win[k];
                     let i = start + k;
-                    for l in 0..ni {
-                        xu[l] += r * exp.u[i * ni + l];
+                    for (x, u) in xu.iter_mut().zip(&exp.u[i * ni..(i + 1) * ni]) {
+                        *x += r * u;
                     }
-                    for j in 0..no {
-                        xy[j] += r * exp.y[i * no + j];
+                    for (x, y) in xy.iter_mut().zip(&exp.y[i * no..(i + 1) * no]) {
+                        *x += r * y;
                     }
                 }
                 for a in 0..ni {
@@ -144,16 +146,30 @@ fn sigma_panel(name: &str, title: &str, unit: &str) -> LinePanel {
 }
 
 fn omega_grid(model: &ModalModel, exp: &Experiment) -> Vec<f64> {
-    let lo = model.modes.iter().map(|m| m.omega_rad_per_s).filter(|w| *w > 0.0).fold(f64::INFINITY, f64::min);
+    let lo = model
+        .modes
+        .iter()
+        .map(|m| m.omega_rad_per_s)
+        .filter(|w| *w > 0.0)
+        .fold(f64::INFINITY, f64::min);
     let hi = model.modes.iter().map(|m| m.omega_rad_per_s).fold(0.0, f64::max);
     let nyq = std::f64::consts::PI / exp.sample_time_s;
-    let (lo, hi) = if lo.is_finite() { (lo / 3.0, (hi * 3.0).min(0.8 * nyq)) } else { (0.1, 0.8 * nyq) };
+    let (lo, hi) = if lo.is_finite() {
+        (lo / 3.0, (hi * 3.0).min(0.8 * nyq))
+    } else {
+        (0.1, 0.8 * nyq)
+    };
     log_grid(lo, hi.max(lo * 10.0), 400)
 }
 
 /// The figure of `acoss simulate`: time histories on the time timeline, and the H1
 /// estimate of the singular values of G against the truth's σ(G).
-pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design, exp: &Experiment) -> FigureStudy<Value> {
+pub fn simulation_study(
+    truth: &ModalModel,
+    truth_source: &str,
+    design: &Design,
+    exp: &Experiment,
+) -> FigureStudy<Value> {
     let kind = design.output;
     let model = truth.with_output_kind(kind);
     let n = exp.n_samples();
@@ -163,11 +179,20 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
     let mut pu = LinePanel::new(
         "inputs",
         "Test signal at the actuators (commanded)",
-        Quantity::new("input u", &model.inputs.first().map_or(String::new(), |c| c.unit.clone()), "u"),
+        Quantity::new(
+            "input u",
+            model.inputs.first().map_or(String::new(), |c| c.unit.clone()),
+            "u",
+        ),
     );
     for l in 0..exp.n_in {
         let (name, _) = &hdr[1 + l];
-        pu.curves.push(Curve::series(l, name.clone(), format!("u_{}", l + 1), (0..drawn).map(|k| exp.u[k * exp.n_in + l]).collect()));
+        pu.curves.push(Curve::series(
+            l,
+            name.clone(),
+            format!("u_{}", l + 1),
+            (0..drawn).map(|k| exp.u[k * exp.n_in + l]).collect(),
+        ));
     }
     let mut py = LinePanel::new(
         "outputs",
@@ -176,10 +201,19 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
     );
     for j in 0..exp.n_out {
         let (name, _) = &hdr[1 + exp.n_in + j];
-        py.curves.push(Curve::series(j, name.clone(), format!("y_{}", j + 1), (0..drawn).map(|k| exp.y[k * exp.n_out + j]).collect()));
+        py.curves.push(Curve::series(
+            j,
+            name.clone(),
+            format!("y_{}", j + 1),
+            (0..drawn).map(|k| exp.y[k * exp.n_out + j]).collect(),
+        ));
     }
     for p in [&mut pu, &mut py] {
-        let m = p.curves.iter().flat_map(|c| c.y.iter()).fold(0.0f64, |a, b| a.max(b.abs()));
+        let m = p
+            .curves
+            .iter()
+            .flat_map(|c| c.y.iter())
+            .fold(0.0f64, |a, b| a.max(b.abs()));
         if m > 0.0 {
             p.y_range_hint = Some((-1.05 * m, 1.05 * m));
         }
@@ -199,7 +233,11 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
     // so that S_uu has full rank for up to 7 inputs), at most 16384.
     let seg = (1usize << (usize::BITS - 1 - (n / 8).max(16).leading_zeros())).min(16_384);
     let est = h1_estimate(exp, &omega, seg);
-    let mut pg = sigma_panel("sigma", "Singular values: estimated from the record (H1, Welch) and the truth's σ(G)", &hdr[1 + exp.n_in].1);
+    let mut pg = sigma_panel(
+        "sigma",
+        "Singular values: estimated from the record (H1, Welch) and the truth's σ(G)",
+        &hdr[1 + exp.n_in].1,
+    );
     let mut est_sv = vec![vec![f64::NAN; omega.len()]; k];
     for (i, g) in est.iter().enumerate() {
         if let Some(g) = g {
@@ -210,10 +248,20 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
         }
     }
     for (j, v) in est_sv.into_iter().enumerate() {
-        pg.curves.push(Curve::series(j, format!("σ{} estimated", j + 1), format!("sigma_{}_estimated", j + 1), v));
+        pg.curves.push(Curve::series(
+            j,
+            format!("σ{} estimated", j + 1),
+            format!("sigma_{}_estimated", j + 1),
+            v,
+        ));
     }
     for j in 0..k {
-        pg.curves.push(Curve::reference(j, format!("σ{}(G) truth", j + 1), format!("sigma_{}_truth", j + 1), sv.curve(j)));
+        pg.curves.push(Curve::reference(
+            j,
+            format!("σ{}(G) truth", j + 1),
+            format!("sigma_{}_truth", j + 1),
+            sv.curve(j),
+        ));
     }
     let spectra = LinePlot {
         x: Quantity::omega(),
@@ -234,7 +282,11 @@ pub fn simulation_study(truth: &ModalModel, truth_source: &str, design: &Design,
         short(1.0 / design.sample_time_s, 6),
         short(design.duration_s, 6),
         n,
-        if design.quantization > 0.0 { short(design.quantization, 4) } else { "none".into() },
+        if design.quantization > 0.0 {
+            short(design.quantization, 4)
+        } else {
+            "none".into()
+        },
         design.seed,
         drawn,
         seg
@@ -269,27 +321,76 @@ pub fn identification_study(
     settings: Value,
 ) -> FigureStudy<Value> {
     let its: Vec<f64> = (0..id.history.len()).map(|k| k as f64).collect();
-    let mut pi = LinePanel::new("likelihood", "Negative log likelihood per sample I", Quantity::new("I", "", "i"));
-    pi.curves.push(Curve::series(0, "I", "i", id.history.iter().map(|h| h.value).collect()));
-    let mut pw = LinePanel::new("omega", "ω of each identified mode, change from the start", Quantity::new("Δω/ω", "%", "d_omega_pct"));
-    let mut pz = LinePanel::new("zeta", "ζ of each identified mode, change from the start", Quantity::new("Δζ/ζ", "%", "d_zeta_pct"));
+    let mut pi = LinePanel::new(
+        "likelihood",
+        "Negative log likelihood per sample I",
+        Quantity::new("I", "", "i"),
+    );
+    pi.curves
+        .push(Curve::series(0, "I", "i", id.history.iter().map(|h| h.value).collect()));
+    // At most MAX_MODE_CURVES modes per panel (the legend must fit): those whose ω or ζ
+    // moved most, in units of their final σ (the about text says so); every iterate of
+    // every parameter is in the JSON.
     let lay_ids = &id.ids;
-    let mut k = 0;
-    for m in &start.modes {
-        let p0 = lay_ids.iter().position(|x| x.mode == m.id && x.kind == ParamKind::Omega2);
-        let p1 = lay_ids.iter().position(|x| x.mode == m.id && x.kind == ParamKind::TwoZetaOmega);
-        if p0.is_none() && p1.is_none() {
-            continue;
+    let mut movers: Vec<(f64, usize)> = Vec::new();
+    for (k, m) in start.modes.iter().enumerate() {
+        let moved = lay_ids
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.mode == m.id && matches!(x.kind, ParamKind::Omega2 | ParamKind::TwoZetaOmega))
+            .map(|(p, _)| ((id.estimate[p] - id.start[p]) / id.sigma[p]).abs())
+            .fold(f64::NEG_INFINITY, f64::max);
+        if moved.is_finite() {
+            movers.push((moved, k));
         }
+    }
+    movers.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let shown_modes: Vec<usize> = {
+        let mut v: Vec<usize> = movers.iter().take(MAX_MODE_CURVES).map(|x| x.1).collect();
+        v.sort();
+        v
+    };
+    let which = if movers.len() > MAX_MODE_CURVES {
+        format!(" ({} of {} modes)", MAX_MODE_CURVES, movers.len())
+    } else {
+        String::new()
+    };
+    let mut pw = LinePanel::new(
+        "omega",
+        format!("ω from the start{which}"),
+        Quantity::new("Δω/ω", "%", "d_omega_pct"),
+    );
+    let mut pz = LinePanel::new(
+        "zeta",
+        format!("ζ from the start{which}"),
+        Quantity::new("Δζ/ζ", "%", "d_zeta_pct"),
+    );
+    for (k, &mi) in shown_modes.iter().enumerate() {
+        let m = &start.modes[mi];
+        let p0 = lay_ids
+            .iter()
+            .position(|x| x.mode == m.id && x.kind == ParamKind::Omega2);
+        let p1 = lay_ids
+            .iter()
+            .position(|x| x.mode == m.id && x.kind == ParamKind::TwoZetaOmega);
         let (w0, z0) = (m.omega_rad_per_s, m.zeta);
         let wz = |a: &[f64]| {
             let w = p0.map_or(w0, |p| a[p].max(0.0).sqrt());
             let z = p1.map_or(z0, |p| a[p] / (2.0 * w));
             (w, z)
         };
-        pw.curves.push(Curve::series(k, format!("mode {}", m.id), format!("d_omega_pct_mode_{}", m.id), id.history.iter().map(|h| 100.0 * (wz(&h.alpha).0 / w0 - 1.0)).collect()));
-        pz.curves.push(Curve::series(k, format!("mode {}", m.id), format!("d_zeta_pct_mode_{}", m.id), id.history.iter().map(|h| 100.0 * (wz(&h.alpha).1 / z0 - 1.0)).collect()));
-        k += 1;
+        pw.curves.push(Curve::series(
+            k,
+            format!("mode {}", m.id),
+            format!("d_omega_pct_mode_{}", m.id),
+            id.history.iter().map(|h| 100.0 * (wz(&h.alpha).0 / w0 - 1.0)).collect(),
+        ));
+        pz.curves.push(Curve::series(
+            k,
+            format!("mode {}", m.id),
+            format!("d_zeta_pct_mode_{}", m.id),
+            id.history.iter().map(|h| 100.0 * (wz(&h.alpha).1 / z0 - 1.0)).collect(),
+        ));
     }
     let iter_plot = LinePlot {
         x: Quantity::new("iteration", "", "iteration"),
@@ -300,13 +401,31 @@ pub fn identification_study(
         timeline: Timeline::Sequence("iteration".into()),
     };
     let omega = omega_grid(start, exp);
-    let unit = start.outputs.first().map_or(String::new(), |c| level_unit(&c.unit, exp.output));
+    let unit = start
+        .outputs
+        .first()
+        .map_or(String::new(), |c| level_unit(&c.unit, exp.output));
     let mut pg = sigma_panel("sigma", "σ₁(G): identified, start and truth", &unit);
     let with_kind = |m: &ModalModel| m.with_output_kind(exp.output);
-    pg.curves.push(Curve::series(0, "σ₁ identified", "sigma_1_identified", singular_values(&with_kind(&id.model), &omega).curve(0)));
-    pg.curves.push(Curve::reference(0, "σ₁ start", "sigma_1_start", singular_values(&with_kind(start), &omega).curve(0)));
+    pg.curves.push(Curve::series(
+        0,
+        "σ₁ identified",
+        "sigma_1_identified",
+        singular_values(&with_kind(&id.model), &omega).curve(0),
+    ));
+    pg.curves.push(Curve::reference(
+        0,
+        "σ₁ start",
+        "sigma_1_start",
+        singular_values(&with_kind(start), &omega).curve(0),
+    ));
     if let Some(t) = truth {
-        pg.curves.push(Curve::reference(1, "σ₁ truth", "sigma_1_truth", singular_values(&with_kind(t), &omega).curve(0)));
+        pg.curves.push(Curve::reference(
+            1,
+            "σ₁ truth",
+            "sigma_1_truth",
+            singular_values(&with_kind(t), &omega).curve(0),
+        ));
     }
     let sig = LinePlot {
         x: Quantity::omega(),
@@ -316,14 +435,31 @@ pub fn identification_study(
         panels: vec![pg],
         timeline: Timeline::None,
     };
-    let lags: Vec<f64> = (1..=id.whiteness.first().map_or(0, |w| w.rho.len())).map(|x| x as f64).collect();
-    let mut pr = LinePanel::new("whiteness", "Residual autocorrelation ρ(τ) with the 95 % band of white noise", Quantity::new("ρ", "", "rho"));
+    let lags: Vec<f64> = (1..=id.whiteness.first().map_or(0, |w| w.rho.len()))
+        .map(|x| x as f64)
+        .collect();
+    let mut pr = LinePanel::new(
+        "whiteness",
+        "Residual autocorrelation ρ(τ) with the 95 % band of white noise",
+        Quantity::new("ρ", "", "rho"),
+    );
     for w in &id.whiteness {
-        pr.curves.push(Curve::series(w.output, format!("output {}", w.output + 1), format!("rho_{}", w.output + 1), w.rho.clone()));
+        pr.curves.push(Curve::series(
+            w.output,
+            format!("output {}", w.output + 1),
+            format!("rho_{}", w.output + 1),
+            w.rho.clone(),
+        ));
     }
     if let Some(w) = id.whiteness.first() {
-        pr.y_guides.push(Guide { at: w.band, label: format!("+1.96/√N = {}", short(w.band, 3)) });
-        pr.y_guides.push(Guide { at: -w.band, label: "−1.96/√N".into() });
+        pr.y_guides.push(Guide {
+            at: w.band,
+            label: format!("+1.96/√N = {}", short(w.band, 3)),
+        });
+        pr.y_guides.push(Guide {
+            at: -w.band,
+            label: "−1.96/√N".into(),
+        });
     }
     let white = LinePlot {
         x: Quantity::new("lag τ", "samples", "lag"),
@@ -334,14 +470,29 @@ pub fn identification_study(
         timeline: Timeline::None,
     };
     let mut parts = vec![Part::Lines(iter_plot), Part::Lines(sig), Part::Lines(white)];
-    let orders: Vec<&crate::mle::procedure::Stage> = id.stages.iter().filter(|s| s.label.starts_with("order")).collect();
+    let orders: Vec<&crate::mle::procedure::Stage> =
+        id.stages.iter().filter(|s| s.label.starts_with("order")).collect();
     if !orders.is_empty() {
-        let mut po = LinePanel::new("order", "I per identification-model order (modes added one at a time, cf. Fig. 6-3)", Quantity::new("I", "", "i_order"));
-        po.curves.push(Curve::series(0, "I after adding the mode", "i_order", orders.iter().map(|s| s.value).collect()));
+        let mut po = LinePanel::new(
+            "order",
+            "I per identification-model order (modes added one at a time, cf. Fig. 6-3)",
+            Quantity::new("I", "", "i_order"),
+        );
+        po.curves.push(Curve::series(
+            0,
+            "I after adding the mode",
+            "i_order",
+            orders.iter().map(|s| s.value).collect(),
+        ));
         po.marks = orders
             .iter()
             .enumerate()
-            .map(|(k, s)| Mark { x: (k + 1) as f64, y: s.value, label: String::new(), hover: format!("{}: I = {}", s.label, short(s.value, 8)) })
+            .map(|(k, s)| Mark {
+                x: (k + 1) as f64,
+                y: s.value,
+                label: String::new(),
+                hover: format!("{}: I = {}", s.label, short(s.value, 8)),
+            })
             .collect();
         parts.push(Part::Lines(LinePlot {
             x: Quantity::new("model order", "modes", "order"),
@@ -349,7 +500,7 @@ pub fn identification_study(
             x_range_hint: None,
             xs: (1..=orders.len()).map(|x| x as f64).collect(),
             panels: vec![po],
-            timeline: Timeline::Sequence("model_order".into()),
+            timeline: Timeline::None,
         }));
     }
     let params: Vec<Value> = id
@@ -363,7 +514,7 @@ pub fn identification_study(
         .collect();
     let worst_white = id.whiteness.iter().map(|w| w.outside).fold(0.0, f64::max);
     let about = format!(
-        "Maximum-likelihood identification (ACOSS-16 Sections 4–5) of {} parameters of `{}` from `{record_source}` ({} samples), {}: I from {} to {} in {} iterates ({} stages). Parameter covariance [N∇²I]⁻¹ (Gauss–Newton Hessian from the sensitivity filters), condition {}. Residual whiteness: at most {:.0} % of the first {} lags outside the 95 % band (5 % expected for white residuals).",
+        "Maximum-likelihood identification (ACOSS-16 Sections 4–5) of {} parameters of `{}` from `{record_source}` ({} samples), {}: I from {} to {} in {} iterates ({} stages). Parameter covariance (N H)⁻¹, H the Gauss–Newton Hessian of I from the sensitivity filters, condition {}. Residual whiteness: at most {:.0} % of the first {} lags outside the 95 % band (5 % expected for white residuals). The ω and ζ panels show at most 5 modes, those that moved most in units of their σ; every iterate of every parameter is in the JSON (`history`).",
         id.ids.len(),
         start.name,
         id.n_samples,
@@ -382,7 +533,8 @@ pub fn identification_study(
         record: json!({
             "record": record_source, "settings": settings, "value_start": id.value_start, "value": id.value,
             "condition": id.condition, "r_d": id.r_d, "r_estimated": id.r_estimated, "residual_var": id.residual_var,
-            "stages": id.stages, "whiteness": id.whiteness.iter().map(|w| json!({"output": w.output, "band": w.band, "outside": w.outside})).collect::<Vec<_>>(),
+            "stages": id.stages, "history": id.history.iter().map(|h| json!({"stage": h.stage, "value": h.value, "alpha": h.alpha})).collect::<Vec<_>>(),
+            "parameter_order": id.ids.iter().map(param_label).collect::<Vec<_>>(), "whiteness": id.whiteness.iter().map(|w| json!({"output": w.output, "band": w.band, "outside": w.outside})).collect::<Vec<_>>(),
             "parameters": params,
         }),
         figure: FigureData { parts },
@@ -445,7 +597,13 @@ pub fn compare(mc: &MonteCarlo, predicted: &[f64]) -> Vec<Comparison> {
 /// The Monte-Carlo chart: empirical/predicted standard deviation per parameter against
 /// the predicted relative error, with the acceptance band [0.8, 1.25] and the 95 %
 /// sampling band of a standard deviation from `n` runs.
-pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_runs: usize, record: Value) -> FigureStudy<Value> {
+pub fn monte_carlo_study(
+    caption: &str,
+    about_md: String,
+    cmp: &[Comparison],
+    n_runs: usize,
+    record: Value,
+) -> FigureStudy<Value> {
     let band = 1.96 / (2.0 * (n_runs as f64 - 1.0)).sqrt();
     let pts = |checked: bool, fisher: bool| -> Vec<PlanePoint> {
         cmp.iter()
@@ -467,8 +625,15 @@ pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_
             })
             .collect()
     };
-    let xs: Vec<f64> = cmp.iter().filter(|c| c.predicted_relative > 0.0).map(|c| c.predicted_relative.log10()).collect();
-    let (x0, x1) = (xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.3, xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 0.3);
+    let xs: Vec<f64> = cmp
+        .iter()
+        .filter(|c| c.predicted_relative > 0.0)
+        .map(|c| c.predicted_relative.log10())
+        .collect();
+    let (x0, x1) = (
+        xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.3,
+        xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 0.3,
+    );
     let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (-6.0, 1.0) };
     let line = |name: &str, csv: &str, y: f64, tone: Tone, dash: crate::plot::Dash| PlaneCurve {
         name: name.into(),
@@ -479,7 +644,12 @@ pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_
         hover: vec![format!("{name}: {}", short(y, 3)); 2],
     };
     use crate::plot::Dash;
-    let ymax = cmp.iter().flat_map(|c| [c.ratio, c.ratio_fisher]).filter(|r| r.is_finite()).fold(1.5, f64::max) * 1.1;
+    let ymax = cmp
+        .iter()
+        .flat_map(|c| [c.ratio, c.ratio_fisher])
+        .filter(|r| r.is_finite())
+        .fold(1.5, f64::max)
+        * 1.1;
     let plane = PlanePanel {
         name: "ratio".into(),
         title: "Empirical / predicted standard deviation per parameter".into(),
@@ -491,8 +661,20 @@ pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_
             line("ratio 1", "one", 1.0, Tone::Ink, Dash::Solid),
             line("acceptance 0.8", "accept_lo", 0.8, Tone::Alert, Dash::Dashed),
             line("acceptance 1.25", "accept_hi", 1.25, Tone::Alert, Dash::Dashed),
-            line(&format!("95 % sampling band ({n_runs} runs)"), "band_lo", 1.0 - band, Tone::Reference(0), Dash::Dotted),
-            line("95 % sampling band (upper)", "band_hi", 1.0 + band, Tone::Reference(0), Dash::Dotted),
+            line(
+                &format!("95 % sampling band ({n_runs} runs)"),
+                "band_lo",
+                1.0 - band,
+                Tone::Reference(0),
+                Dash::Dotted,
+            ),
+            line(
+                "95 % sampling band (upper)",
+                "band_hi",
+                1.0 + band,
+                Tone::Reference(0),
+                Dash::Dotted,
+            ),
             PlaneCurve {
                 name: "10 % predicted error".into(),
                 csv: "ten_percent".into(),
@@ -503,9 +685,27 @@ pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_
             },
         ],
         sets: vec![
-            PointSet { name: "vs exact analysis, predicted error < 10 %".into(), csv: "checked".into(), glyph: Glyph::Dot, tone: Tone::Series(0), points: pts(true, false) },
-            PointSet { name: "vs the experiment's Fisher information, < 10 %".into(), csv: "checked_fisher".into(), glyph: Glyph::Cross, tone: Tone::Series(1), points: pts(true, true) },
-            PointSet { name: "vs exact analysis, predicted error ≥ 10 %".into(), csv: "unchecked".into(), glyph: Glyph::Ring, tone: Tone::Muted, points: pts(false, false) },
+            PointSet {
+                name: "vs exact analysis, predicted error < 10 %".into(),
+                csv: "checked".into(),
+                glyph: Glyph::Dot,
+                tone: Tone::Series(0),
+                points: pts(true, false),
+            },
+            PointSet {
+                name: "vs the experiment's Fisher information, < 10 %".into(),
+                csv: "checked_fisher".into(),
+                glyph: Glyph::Cross,
+                tone: Tone::Series(1),
+                points: pts(true, true),
+            },
+            PointSet {
+                name: "vs exact analysis, predicted error ≥ 10 %".into(),
+                csv: "unchecked".into(),
+                glyph: Glyph::Ring,
+                tone: Tone::Muted,
+                points: pts(false, false),
+            },
         ],
         marks: Vec::new(),
         animation: None,
@@ -518,11 +718,14 @@ pub fn monte_carlo_study(caption: &str, about_md: String, cmp: &[Comparison], n_
     }
 }
 
+/// One filter's runs: name, the (ω̂, ζ̂) of every run and the expected-likelihood minimum.
+pub type RunSet = (String, Vec<(f64, f64)>, (f64, f64));
+
 /// Scatter of the runs' (ω̂, ζ̂) with the expected-likelihood minimum and the truth.
 pub fn bias_study(
     caption: &str,
     about_md: String,
-    runs: &[(String, Vec<(f64, f64)>, (f64, f64))],
+    runs: &[RunSet],
     truth: (f64, f64),
     record: Value,
 ) -> FigureStudy<Value> {
@@ -536,14 +739,22 @@ pub fn bias_study(
             tone: Tone::Series(k),
             points: pts
                 .iter()
-                .map(|&(w, z)| PlanePoint { x: w, y: z, hover: format!("{name}: ω = {} rad/s, ζ = {}", short(w, 6), short(z, 4)) })
+                .map(|&(w, z)| PlanePoint {
+                    x: w,
+                    y: z,
+                    hover: format!("{name}: ω = {} rad/s, ζ = {}", short(w, 6), short(z, 4)),
+                })
                 .collect(),
         });
         marks.push(Mark {
             x: el.0,
             y: el.1,
             label: format!("I* min ({name})"),
-            hover: format!("expected-likelihood minimum, {name}: ω = {} rad/s, ζ = {}", short(el.0, 7), short(el.1, 5)),
+            hover: format!(
+                "expected-likelihood minimum, {name}: ω = {} rad/s, ζ = {}",
+                short(el.0, 7),
+                short(el.1, 5)
+            ),
         });
     }
     marks.push(Mark {
@@ -575,9 +786,9 @@ pub fn bias_study(
 // ---------------------------------------------------------------------------------------
 // Recipes of the catalogue items.
 
+use crate::ident::NoiseSetup;
 use crate::ident::exact::FreeKind;
 use crate::ident::tables::exact_mode_errors;
-use crate::ident::NoiseSetup;
 use crate::likelihood::KalmanSetup;
 use crate::likelihood::expected::KalmanLikelihood;
 use crate::likelihood::sweep::refine;
@@ -596,7 +807,13 @@ pub fn roll_axis(baseline: &ModalModel) -> ModalModel {
 /// The first `n` modes of the advanced concept in frequency order (the report's add one
 /// mode at a time, Fig. 6-3) with the given output kind.
 pub fn advanced_first(advanced: &ModalModel, n: usize, kind: OutputKind) -> ModalModel {
-    let ids: Vec<u32> = advanced.sorted_by_frequency().modes.iter().take(n).map(|m| m.id).collect();
+    let ids: Vec<u32> = advanced
+        .sorted_by_frequency()
+        .modes
+        .iter()
+        .take(n)
+        .map(|m| m.id)
+        .collect();
     advanced.with_modes(&ids).with_output_kind(kind)
 }
 
@@ -635,14 +852,19 @@ pub fn predicted_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo) ->
 
 /// `ident-monte-carlo`: `seeds` experiments on the first 10 advanced modes (TS2, rate,
 /// 300 s), each identified from the truth's values; empirical vs predicted accuracy.
-pub fn monte_carlo_advanced(advanced: &ModalModel, seeds: usize, progress: &(dyn Fn() + Sync)) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
+pub fn monte_carlo_advanced(
+    advanced: &ModalModel,
+    seeds: usize,
+    seed0: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
     let truth = advanced_first(advanced, 10, OutputKind::Rate);
     let design = advanced_design();
     let opts = IdentifyOptions {
         r0: Some(design.r0),
         ..IdentifyOptions::output_error()
     };
-    let mc = monte_carlo(&truth, &design, &truth, &opts, seeds, 1, progress)?;
+    let mc = monte_carlo(&truth, &design, &truth, &opts, seeds, seed0, progress)?;
     let pred = predicted_sigmas(&truth, &design, &mc)?;
     let cmp = compare(&mc, &pred);
     let checked: Vec<&Comparison> = cmp.iter().filter(|c| c.checked).collect();
@@ -652,32 +874,52 @@ pub fn monte_carlo_advanced(advanced: &ModalModel, seeds: usize, progress: &(dyn
         .filter(|c| !(0.8..=1.25).contains(&c.ratio))
         .map(|c| format!("{} ({})", c.parameter, short(c.ratio, 3)))
         .collect();
-    let inside_fisher = checked.iter().filter(|c| (0.8..=1.25).contains(&c.ratio_fisher)).count();
+    let inside_fisher = checked
+        .iter()
+        .filter(|c| (0.8..=1.25).contains(&c.ratio_fisher))
+        .count();
     let exceptions_fisher: Vec<String> = checked
         .iter()
         .filter(|c| !(0.8..=1.25).contains(&c.ratio_fisher))
         .map(|c| format!("{} ({})", c.parameter, short(c.ratio_fisher, 3)))
         .collect();
     let about = format!(
-        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²); the experiment's own Fisher information (the median of the runs' [N∇²I]⁻¹, TS2 shaping, sampling and rate sensors exact) predicts {} of {} within [0.8, 1.25]; outside: {}. The frequencies of the close pair 9/10 (1.99 and 2.09 rad/s, 5 % apart) are where the mode-by-mode substitution errs most. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
+        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²); the experiment's own Fisher information (the median of the runs' (N H)⁻¹, H the Gauss–Newton Hessian of I; TS2 shaping, sampling and rate sensors exact) predicts {} of {} within [0.8, 1.25]; outside: {}. The frequencies of the close pair 9/10 (1.99 and 2.09 rad/s, 5 % apart) are where the mode-by-mode substitution errs most. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
         design.duration_s,
         mc.converged,
         mc.ids.len(),
         inside,
         checked.len(),
-        if exceptions.is_empty() { "none".into() } else { exceptions.join(", ") },
+        if exceptions.is_empty() {
+            "none".into()
+        } else {
+            exceptions.join(", ")
+        },
         inside_fisher,
         checked.len(),
-        if exceptions_fisher.is_empty() { "none".into() } else { exceptions_fisher.join(", ") },
+        if exceptions_fisher.is_empty() {
+            "none".into()
+        } else {
+            exceptions_fisher.join(", ")
+        },
         mc.converged,
     );
     let record = json!({
-        "truth": truth.modes.iter().map(|m| m.id).collect::<Vec<_>>(), "design": design, "seeds": seeds,
+        "truth": truth.modes.iter().map(|m| m.id).collect::<Vec<_>>(), "design": design, "seeds": seeds, "first_seed": seed0,
         "converged": mc.converged, "checked": checked.len(), "inside_0_8_1_25": inside, "exceptions": exceptions,
         "inside_0_8_1_25_fisher": inside_fisher, "exceptions_fisher": exceptions_fisher,
         "comparison": cmp, "failed_runs": mc.runs.iter().filter_map(|r| r.estimate.as_ref().err().map(|e| json!({"seed": r.seed, "error": e}))).collect::<Vec<_>>(),
     });
-    Ok((monte_carlo_study("Identification Monte Carlo: empirical vs predicted accuracy, advanced concept (10 modes, TS2, rate)", about, &cmp, mc.converged, record), cmp))
+    Ok((
+        monte_carlo_study(
+            "Identification Monte Carlo: empirical vs predicted accuracy, advanced concept (10 modes, TS2, rate)",
+            about,
+            &cmp,
+            mc.converged,
+            record,
+        ),
+        cmp,
+    ))
 }
 
 /// One filter's roll-axis Monte Carlo.
@@ -705,7 +947,12 @@ pub struct RollCheck {
 /// mode 9 (ω, ζ identified, b at the truth's), 200 Hz, W = 0.01 U₁, U₁ = 4e-2,
 /// R₁ = 1e-14, 300 s, with and without the filter; the Monte-Carlo means against the
 /// expected-likelihood minima of Figs 4-5 and 4-6.
-pub fn monte_carlo_roll(baseline: &ModalModel, seeds: usize, progress: &(dyn Fn() + Sync)) -> Result<(FigureStudy<Value>, Vec<RollCheck>), MleError> {
+pub fn monte_carlo_roll(
+    baseline: &ModalModel,
+    seeds: usize,
+    seed0: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(FigureStudy<Value>, Vec<RollCheck>), MleError> {
     let truth = roll_axis(baseline);
     let start = truth.with_modes(&[9]);
     let (w_t, z_t) = (start.modes[0].omega_rad_per_s, start.modes[0].zeta);
@@ -719,12 +966,16 @@ pub fn monte_carlo_roll(baseline: &ModalModel, seeds: usize, progress: &(dyn Fn(
         let lik = KalmanLikelihood::new(&truth, &setup).map_err(|e| MleError::InvalidModel(e.to_string()))?;
         let m = refine(&lik, &start, &truth, 9, w_t, z_t).map_err(|e| MleError::InvalidModel(e.to_string()))?;
         let opts = IdentifyOptions {
-            filter: if filt { Filter::Kalman { w0: setup.w0_filter } } else { Filter::None },
+            filter: if filt {
+                Filter::Kalman { w0: setup.w0_filter }
+            } else {
+                Filter::None
+            },
             r0: Some(design.r0),
             free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
             ..IdentifyOptions::output_error()
         };
-        let mc = monte_carlo(&truth, &design, &start, &opts, seeds, 1, progress)?;
+        let mc = monte_carlo(&truth, &design, &start, &opts, seeds, seed0, progress)?;
         let est: Vec<(f64, f64)> = mc
             .runs
             .iter()
@@ -740,7 +991,11 @@ pub fn monte_carlo_roll(baseline: &ModalModel, seeds: usize, progress: &(dyn Fn(
         let (mw, sw) = stat(est.iter().map(|x| x.0).collect());
         let (mz, sz) = stat(est.iter().map(|x| x.1).collect());
         checks.push(RollCheck {
-            filter: if filt { "Kalman filter".into() } else { "no filter".into() },
+            filter: if filt {
+                "Kalman filter".into()
+            } else {
+                "no filter".into()
+            },
             el_minimum: (m.omega_rad_per_s, m.zeta),
             mean: (mw, mz),
             se: (sw, sz),
@@ -773,38 +1028,69 @@ pub fn monte_carlo_roll(baseline: &ModalModel, seeds: usize, progress: &(dyn Fn(
         "Monte-Carlo check of the expected-likelihood biases (ACOSS-16 Figs 4-5, 4-6, Section 4): the baseline roll axis (7 modes) at 200 Hz, W = 0.01 U₁, U₁ = 4e-2, R₁ = 1e-14, 300 s, a one-mode model at mode 9 (ω, ζ identified; b at the truth's, as in the sweeps), {seeds} seeds each. {}. The spread of the runs is far wider than the curvature of I* predicts (the residual of a one-mode model holds the six unmodelled modes' response, which is coloured, not white), so the test is on the means.",
         lines.join(". ")
     );
-    let runs: Vec<(String, Vec<(f64, f64)>, (f64, f64))> = checks.iter().map(|c| (c.filter.clone(), c.estimates.clone(), c.el_minimum)).collect();
-    let record = json!({"design": design, "seeds": seeds, "checks": checks.iter().map(|c| json!({
+    let runs: Vec<RunSet> = checks
+        .iter()
+        .map(|c| (c.filter.clone(), c.estimates.clone(), c.el_minimum))
+        .collect();
+    let record = json!({"design": design, "seeds": seeds, "first_seed": seed0, "checks": checks.iter().map(|c| json!({
         "filter": c.filter, "el_minimum": c.el_minimum, "mean": c.mean, "se": c.se, "deviation_in_se": c.deviation_in_se,
         "at_boundary": c.at_boundary, "runs": c.runs})).collect::<Vec<_>>()});
-    Ok((bias_study("Identification Monte Carlo: biases against the expected-likelihood minima, roll axis", about, &runs, (w_t, z_t), record), checks))
+    Ok((
+        bias_study(
+            "Identification Monte Carlo: biases against the expected-likelihood minima, roll axis",
+            about,
+            &runs,
+            (w_t, z_t),
+            record,
+        ),
+        checks,
+    ))
 }
 
 /// `ident-add-one-mode` (ACOSS-16 Fig. 6-3): modes added one at a time from low to high
 /// frequency up to 10, I per model order, on a record of the first 10 advanced modes
-/// (TS2, rate, 300 s, seed 1), the estimates compared with all 10 modes at once. (On the
-/// 21-mode truth a stage whose new mode meets a cluster of missing modes crawls: Newton–
-/// Raphson did not converge in 300 iterations, so that record is not used.)
-pub fn add_one_mode(advanced: &ModalModel) -> Result<(FigureStudy<Value>, Identification, Identification, Vec<f64>), MleError> {
-    let design = advanced_design();
-    let start = advanced_first(advanced, 10, OutputKind::Rate);
+/// (Test Signal 1, position sensors — Table 6-4's inputs — 300 s, seed 1), the estimates
+/// compared with all 10 modes at once. (With TS2 and rate sensors the higher modes
+/// dominate the record and a mode estimated before them absorbs their response: the
+/// procedure then ends at I = 1357 against −34 for all at once.)
+pub fn add_one_mode(
+    advanced: &ModalModel,
+) -> Result<(FigureStudy<Value>, Identification, Identification, Vec<f64>), MleError> {
+    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+    let start = advanced_first(advanced, 10, OutputKind::Position);
     let base = IdentifyOptions {
         r0: Some(design.r0),
         ..IdentifyOptions::output_error()
     };
-    let add_opts = IdentifyOptions { method: Method::AddOneMode, ..base.clone() };
+    let add_opts = IdentifyOptions {
+        method: Method::AddOneMode,
+        ..base.clone()
+    };
     let exp10 = crate::mle::experiment::simulate(&start, &design)?;
     let add = identify(&exp10, &start, &add_opts)?;
     let all = identify(&exp10, &start, &base)?;
-    let diffs: Vec<f64> = (0..add.estimate.len()).map(|p| (add.estimate[p] - all.estimate[p]).abs() / all.sigma[p]).collect();
+    let diffs: Vec<f64> = (0..add.estimate.len())
+        .map(|p| (add.estimate[p] - all.estimate[p]).abs() / all.sigma[p])
+        .collect();
     let worst = diffs.iter().cloned().fold(0.0, f64::max);
     let within = diffs.iter().filter(|d| **d <= 1.0).count();
     let settings = json!({"filter": "no filter (output error)", "method": "add-one-mode", "design": design});
-    let mut st = identification_study(&add, &start, Some(&start), &exp10, "simulated record of the first 10 advanced modes (seed 1)", settings);
+    let mut st = identification_study(
+        &add,
+        &start,
+        Some(&start),
+        &exp10,
+        "simulated record of the first 10 advanced modes (seed 1)",
+        settings,
+    );
     st.caption = "Add one mode at a time: I per identification-model order (Fig. 6-3)".into();
     st.about_md = format!(
-        "ACOSS-16 Section 6, \"Add One Mode at a Time\" and Fig. 6-3: Test Signal 2, rate sensors, Table 3-2 intensities, no process noise, 300 s, seed 1; the first 10 modes of the advanced concept added one at a time from low to high frequency, only the new mode's parameters estimated at each step (started at the truth's values). I per order: {} (the report's curve levels off because its isolator modes are missing; here the record has exactly the 10 modes, so I falls to the noise level at order 10). Against all 10 modes at once from the same record: {} of {} parameters agree within one standard deviation of the all-at-once estimate, the largest difference is {} σ (I {} against {}). {}",
-        add.stages.iter().map(|s| short(s.value, 7)).collect::<Vec<_>>().join(", "),
+        "ACOSS-16 Section 6, \"Add One Mode at a Time\" and Fig. 6-3: Test Signal 1, position sensors, Table 3-2 intensities, no process noise, 300 s, seed 1; the first 10 modes of the advanced concept added one at a time from low to high frequency, only the new mode's parameters estimated at each step (started at the truth's values). I per order: {} (the report's curve levels off because its isolator modes are missing; here the record has exactly the 10 modes, so I falls to the noise level at order 10). Against all 10 modes at once from the same record: {} of {} parameters agree within one standard deviation of the all-at-once estimate, the largest difference is {} σ (I {} against {}); the differences sit in modes 9, 10 (1.99 and 2.09 rad/s, 5 % apart: mode 9 is estimated while its neighbour is still missing) and 14 — the report's \"in some cases … two or three modes would have to be added at one time\". {}",
+        add.stages
+            .iter()
+            .map(|s| short(s.value, 7))
+            .collect::<Vec<_>>()
+            .join(", "),
         within,
         diffs.len(),
         short(worst, 3),

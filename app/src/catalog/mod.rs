@@ -9,6 +9,7 @@ pub mod control;
 pub mod ident;
 pub mod likelihood;
 pub mod ocm;
+pub mod records;
 pub mod sigma;
 pub mod table_3_2;
 
@@ -145,6 +146,8 @@ pub enum Preset {
     Cases(cases::CasesPreset),
     /// The optimal-control model of the human operator (seed 001).
     Ocm(ocm::OcmPreset),
+    /// Identification from records: Monte Carlo, add one mode at a time.
+    Records(records::RecordsPreset),
 }
 
 /// One catalogue entry.
@@ -195,6 +198,7 @@ impl Preset {
             Preset::Ident(p) => ident::accepts(p),
             Preset::Likelihood(_) => likelihood::accepts(),
             Preset::Cases(p) => cases::accepts(p),
+            Preset::Records(p) => records::accepts(p),
         }
     }
 
@@ -208,6 +212,7 @@ impl Preset {
             Preset::Ident(p) => ident::model_use(p),
             Preset::Cases(p) => cases::model_use(p),
             Preset::Ocm(_) => ModelUse::None(ocm::NO_MODEL),
+            Preset::Records(_) => ModelUse::None(records::NO_MODEL),
             Preset::Sigma(_) | Preset::Bode(_) | Preset::Control(_) | Preset::Likelihood(_) => ModelUse::Modal,
         }
     }
@@ -273,6 +278,7 @@ impl Preset {
             Preset::Likelihood(p) => likelihood::run(e, p, ctx),
             Preset::Cases(p) => cases::run(e, p, ctx),
             Preset::Ocm(p) => ocm::run(e, p, ctx),
+            Preset::Records(p) => records::run(e, p, ctx),
         }
     }
 }
@@ -287,6 +293,7 @@ pub fn entries() -> Vec<Entry> {
     v.extend(control::entries());
     v.extend(cases::entries());
     v.extend(ocm::entries());
+    v.extend(records::entries());
     v.extend(not_possible());
     v
 }

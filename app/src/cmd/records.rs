@@ -60,7 +60,12 @@ pub fn simulate(a: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         seed: a.seed,
     };
     let bar = indicatif::ProgressBar::new_spinner();
-    bar.set_message(format!("simulating {} s of {} at {} Hz", short(a.duration, 6), lm.source, short(a.sample_rate_hz, 6)));
+    bar.set_message(format!(
+        "simulating {} s of {} at {} Hz",
+        short(a.duration, 6),
+        lm.source,
+        short(a.sample_rate_hz, 6)
+    ));
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let exp = run_experiment(&lm.model, &design).map_err(user_err(&lm.source));
     bar.finish_and_clear();
@@ -131,7 +136,13 @@ fn record_uff(exp: &Experiment, hdr: &[(String, String)], source: &str) -> Strin
         };
         let id2 = format!("{name} ({unit})");
         text.push_str(&acoss_analyses::formats::uff::write_58_real(
-            [source, &id2, if c < ni { "input" } else { "output" }, "written by acoss simulate", "NONE"],
+            [
+                source,
+                &id2,
+                if c < ni { "input" } else { "output" },
+                "written by acoss simulate",
+                "NONE",
+            ],
             1,
             (c as i64 + 1, 1),
             (1, 1),
@@ -225,7 +236,11 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         ..IdentifyOptions::output_error()
     };
     let bar = indicatif::ProgressBar::new_spinner();
-    bar.set_message(format!("identifying {} modes of {} from {shown}", opts.modes.as_ref().map_or(start.n_modes(), |m| m.len()), lm.source));
+    bar.set_message(format!(
+        "identifying {} modes of {} from {shown}",
+        opts.modes.as_ref().map_or(start.n_modes(), |m| m.len()),
+        lm.source
+    ));
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let id = run_identify(&exp, &start, &opts).map_err(user_err(&lm.source));
     bar.finish_and_clear();
@@ -265,13 +280,27 @@ fn experiment_of(rec: &Record, model: &ModalModel, shown: &str, output: OutputKi
             BadInput(format!(
                 "{shown}: no column `{name}` (the model's {what} {}); the record has {}",
                 k + 1,
-                rec.channels.iter().map(|c| format!("`{}`", c.name)).collect::<Vec<_>>().join(", ")
+                rec.channels
+                    .iter()
+                    .map(|c| format!("`{}`", c.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
             .into()
         })
     };
-    let ins: Vec<usize> = model.inputs.iter().enumerate().map(|(k, c)| find(&c.name, "input", k)).collect::<anyhow::Result<_>>()?;
-    let outs: Vec<usize> = model.outputs.iter().enumerate().map(|(k, c)| find(&c.name, "output", k)).collect::<anyhow::Result<_>>()?;
+    let ins: Vec<usize> = model
+        .inputs
+        .iter()
+        .enumerate()
+        .map(|(k, c)| find(&c.name, "input", k))
+        .collect::<anyhow::Result<_>>()?;
+    let outs: Vec<usize> = model
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(k, c)| find(&c.name, "output", k))
+        .collect::<anyhow::Result<_>>()?;
     let n = rec.n_samples();
     if n < 10 {
         return bad_input(format!("{shown}: {n} samples: an identification needs at least 10"));
@@ -281,8 +310,12 @@ fn experiment_of(rec: &Record, model: &ModalModel, shown: &str, output: OutputKi
         sample_time_s: rec.dt_s,
         n_in: ins.len(),
         n_out: outs.len(),
-        u: (0..n).flat_map(|k| ins.iter().map(move |&j| rec.data[k * p + j])).collect(),
-        y: (0..n).flat_map(|k| outs.iter().map(move |&j| rec.data[k * p + j])).collect(),
+        u: (0..n)
+            .flat_map(|k| ins.iter().map(move |&j| rec.data[k * p + j]))
+            .collect(),
+        y: (0..n)
+            .flat_map(|k| outs.iter().map(move |&j| rec.data[k * p + j]))
+            .collect(),
         output,
     })
 }

@@ -1,0 +1,117 @@
+//! Identification from records (issue 14, ACOSS-16's first recommendation): the Monte-Carlo
+//! checks of the predicted accuracies and biases, and add one mode at a time (Fig. 6-3) —
+//! presets of `acoss_analyses::studies::records`.
+
+use super::{Entry, Item, Kind, Preset, Product, Status, figure_product};
+use crate::context::{Ctx, Opt};
+use acoss_analyses::model::ModalModel;
+use acoss_analyses::studies::records;
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// What a record item computes.
+#[derive(Debug, Clone, Copy)]
+pub enum RecordsPreset {
+    /// The 10-mode advanced Monte Carlo against the exact analysis.
+    MonteCarloAdvanced,
+    /// The roll-axis Monte Carlo against the expected-likelihood minima.
+    MonteCarloRoll,
+    /// Add one mode at a time (Fig. 6-3).
+    AddOneMode,
+}
+
+/// Why `--model` does not apply.
+pub const NO_MODEL: &str = "the Monte-Carlo items are fixed designs on the embedded models (their predictions are printed in ACOSS-16); `acoss simulate` and `acoss identify` take your own model and records";
+
+/// The catalogue entries.
+pub fn entries() -> Vec<Entry> {
+    let e = |id, reproduces, note, p| Entry {
+        id,
+        reproduces,
+        kind: Kind::Figure,
+        status: Status::Approximated,
+        note,
+        preset: Preset::Records(p),
+    };
+    vec![
+        e(
+            "ident-monte-carlo",
+            "ACOSS-16 Recommendations (identification simulation) checking Table 6-4's exact analysis (new)",
+            "new: 50 seeded TS2/rate experiments (300 s) on the first 10 advanced modes, each identified by output-error MLE; the empirical spread of 39 of 49 parameters is within [0.8, 1.25] of the exact analysis (the frequencies of the close pair 9/10 are 2.3× it) and 47 of 49 within it of the experiment's own Fisher information",
+            RecordsPreset::MonteCarloAdvanced,
+        ),
+        e(
+            "ident-monte-carlo-roll",
+            "ACOSS-16 Figs 4-5 and 4-6 checked by Monte Carlo (new)",
+            "new: 50 seeds of the roll-axis experiment, a one-mode model at mode 9: the mean of the estimated ω, ζ is within 1.3 standard errors of the I* minima except ζ with the filter (−3.7 SE: 5 runs end at ζ → 0)",
+            RecordsPreset::MonteCarloRoll,
+        ),
+        e(
+            "ident-add-one-mode",
+            "ACOSS-16 Fig. 6-3 (I per identification-model order, add one mode at a time)",
+            "I falls with every added mode and levels off as in Fig. 6-3 (from a seeded TS1/position record of the first 10 advanced modes, not the report's expected likelihood of a 78-mode truth); final I equals all modes at once to 2e-5, 55 of 70 estimates within 1σ, the rest in the close pair 9/10 and mode 14",
+            RecordsPreset::AddOneMode,
+        ),
+    ]
+}
+
+/// The options a preset uses.
+pub fn accepts(p: &RecordsPreset) -> Vec<Opt> {
+    match p {
+        RecordsPreset::MonteCarloAdvanced | RecordsPreset::MonteCarloRoll => vec![Opt::Seed, Opt::Seeds],
+        RecordsPreset::AddOneMode => Vec::new(),
+    }
+}
+
+fn embedded(text: &str) -> anyhow::Result<ModalModel> {
+    Ok(ModalModel::from_toml_str(text)?)
+}
+
+/// Runs a preset.
+pub fn run(e: &Item<'_>, p: &RecordsPreset, ctx: &Ctx) -> anyhow::Result<Product> {
+    let internal = |x: acoss_analyses::mle::MleError| anyhow::anyhow!("{}: {x}", e.id);
+    let seeds = ctx.options.seeds.unwrap_or(50) as usize;
+    let seed0 = ctx.options.seed.unwrap_or(1);
+    let bar = ctx.show_progress.then(|| {
+        let b = ProgressBar::new(
+            seeds as u64
+                * if matches!(p, RecordsPreset::MonteCarloRoll) {
+                    2
+                } else {
+                    1
+                },
+        );
+        b.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} experiments {msg}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        b.set_message(e.id.to_string());
+        b
+    });
+    let progress = || {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    };
+    let st = match p {
+        RecordsPreset::MonteCarloAdvanced => {
+            records::monte_carlo_advanced(&embedded(acoss_assets::ACOSS2_ADVANCED.text)?, seeds, seed0, &progress)
+                .map_err(internal)?
+                .0
+        }
+        RecordsPreset::MonteCarloRoll => {
+            records::monte_carlo_roll(&embedded(acoss_assets::ACOSS2_BASELINE.text)?, seeds, seed0, &progress)
+                .map_err(internal)?
+                .0
+        }
+        RecordsPreset::AddOneMode => {
+            records::add_one_mode(&embedded(acoss_assets::ACOSS2_ADVANCED.text)?)
+                .map_err(internal)?
+                .0
+        }
+    };
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    figure_product(e.id, e.reproduces, st)
+}
