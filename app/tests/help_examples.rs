@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::process::Command;
 
-const VERBS: [&str; 9] = [
+const VERBS: [&str; 11] = [
     "sigma",
     "bode",
     "pzmap",
@@ -15,6 +15,8 @@ const VERBS: [&str; 9] = [
     "likelihood",
     "era",
     "modes",
+    "simulate",
+    "identify",
 ];
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -135,8 +137,9 @@ fn run_readme_block(heading: &str) -> std::collections::BTreeSet<String> {
 #[test]
 fn readme_own_structure_examples_run() {
     let verbs = run_readme_block("## Your own structure");
-    for v in VERBS {
-        assert!(verbs.contains(v), "the README has no example of `acoss {v}`");
+    // simulate and identify have their own section (readme_records_examples_run).
+    for v in VERBS.iter().filter(|v| !matches!(**v, "simulate" | "identify")) {
+        assert!(verbs.contains(*v), "the README has no example of `acoss {v}`");
     }
 }
 
@@ -148,6 +151,14 @@ fn readme_files_from_other_tools_examples_run() {
     for v in ["inspect", "model", "modes", "era", "lqg"] {
         assert!(verbs.contains(v), "the README has no example of `acoss {v}`");
     }
+}
+
+/// The README's identification-from-records examples run: simulate, identify (output
+/// error on a noisy TS2/rate record, one mode at a time on a noise-free one).
+#[test]
+fn readme_records_examples_run() {
+    let verbs = run_readme_block("## Identification from records");
+    assert!(verbs.contains("simulate") && verbs.contains("identify"));
 }
 
 /// The README's OCM examples run: simulate a seeded experiment, identify from it.

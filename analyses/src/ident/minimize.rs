@@ -235,26 +235,16 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
             );
         }
         prev_step = scaled_step;
-        // Backtracking: accept the first step that does not increase J.
+        // Backtracking: accept the first step that decreases J (or the full step at equal J).
         let mut t = 1.0;
         let mut accepted = false;
         for _ in 0..30 {
             let trial: Vec<f64> = (0..n).map(|p| alpha[p] + t * step[p]).collect();
             let v = lik.value(&trial);
-            if v == value {
-                // The full Newton step changes J by nothing: at the minimum to rounding.
-                return finish(
-                    lik,
-                    alpha,
-                    value,
-                    value_start,
-                    gradient_iterations,
-                    it,
-                    scaled_grad,
-                    history,
-                );
-            }
-            if v.is_finite() && v < value {
+            // A full step that leaves J unchanged is taken (the quadratic end game at the
+            // rounding level of J); a shortened step must decrease J, or nothing moves but
+            // rounding and the search ends below.
+            if v.is_finite() && (v < value || (v == value && t == 1.0)) {
                 alpha = trial;
                 last_change = value - v;
                 value = v;
