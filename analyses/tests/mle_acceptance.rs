@@ -118,7 +118,7 @@ fn add_one_mode_lowers_i_with_every_mode() {
 /// there), from 0.7, 0.9, 1.25, 1.5 Newton–Raphson does not converge in 60 iterations.
 /// The test asserts the ±5 % that holds; the finding is in the README.
 #[test]
-fn convergence_of_the_two_step_procedure() {
+fn convergence_of_the_two_step_procedure_on_the_expected_likelihood() {
     let truth = roll_axis(&baseline());
     for f in [0.95, 1.05] {
         let mut start = truth.clone();
@@ -134,6 +134,63 @@ fn convergence_of_the_two_step_procedure() {
             (m.alpha[p].sqrt() / 1.9936 - 1.0).abs() < 1e-8,
             "f = {f}: ω₉ = {}",
             m.alpha[p].sqrt()
+        );
+    }
+}
+
+/// On a record (the roll axis, 7 modes identified, 300 s, W = 0.01 U₁) the two-step
+/// procedure alone leaves mode 9 where the record's likelihood has a ripple or another
+/// mode's valley (from 0.95: 1.855 rad/s, from 1.05: 2.149, from 2: 4.04). With the
+/// frequency search first (`--scan 2.5`: [ω/2.5, 2.5ω] a quarter half-power width apart,
+/// the others held) every start from ½ to 2 times ends in mode 9's valley: within the
+/// half-power half-width ζ = 0.5 % of the estimate from the truth start. Not always at the
+/// same point: the record's likelihood has ripples inside the valley (the residual is the
+/// process noise's coloured response), observed from 0.7..0.95 the same minimum to 1e-4 σ,
+/// from 0.5 0.17 σ away, from 0.6 a slightly lower minimum (ΔI·N = −0.25), from 1.05..1.25
+/// 4.8 σ (0.36 %) away and from 1.5..2 0.3..1.3 σ away, at higher I (σ from the residual
+/// variance, which understates the spread of a coloured residual).
+#[test]
+fn convergence_on_a_record_with_the_frequency_search() {
+    use acoss_analyses::mle::criterion::Filter;
+    use acoss_analyses::mle::experiment::{Design, simulate};
+    use acoss_analyses::mle::procedure::{IdentifyOptions, identify};
+    use acoss_analyses::model::OutputKind;
+    use acoss_analyses::section3::TestSignal;
+    let truth = roll_axis(&baseline());
+    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+    let exp = simulate(&truth, &design).unwrap();
+    // R estimated: the residual is dominated by the process noise's response, so σ from
+    // R₁ = 1e-14 would be far below the estimates' real spread (and the stopping rule's
+    // unit with it).
+    let opts = IdentifyOptions {
+        r0: None,
+        filter: Filter::None,
+        scan: Some(2.5),
+        ..IdentifyOptions::output_error()
+    };
+    let reference = identify(&exp, &truth, &opts).unwrap();
+    let p = reference
+        .ids
+        .iter()
+        .position(|x| x.mode == 9 && x.kind == ParamKind::Omega2)
+        .unwrap();
+    for f in [0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.25, 1.5, 1.75, 2.0] {
+        let mut start = truth.clone();
+        start.modes.iter_mut().find(|m| m.id == 9).unwrap().omega_rad_per_s *= f;
+        let id = identify(&exp, &start, &opts).unwrap();
+        let d = (id.estimate[p] - reference.estimate[p]).abs() / reference.sigma[p];
+        eprintln!(
+            "f {f}: ω₉ {} ({d} σ) I {} vs {}",
+            id.estimate[p].sqrt(),
+            id.value,
+            reference.value
+        );
+        let rel = (id.estimate[p] / reference.estimate[p]).sqrt() - 1.0;
+        assert!(
+            rel.abs() < 0.005,
+            "f = {f}: ω₉ {} against {} ({d} σ)",
+            id.estimate[p].sqrt(),
+            reference.estimate[p].sqrt()
         );
     }
 }

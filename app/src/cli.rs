@@ -104,25 +104,25 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value = "position")]
     pub output: crate::context::OutputArg,
     /// Sample rate in Hz (default 200, Table 3-2). Range: 1e-2 .. 1e6 Hz.
-    #[arg(value_parser = crate::ranges::sample_rate, long = "sample-rate", value_name = "HZ", default_value_t = 200.0)]
+    #[arg(value_parser = crate::ranges::sample_rate, allow_negative_numbers = true, long = "sample-rate", value_name = "HZ", default_value_t = 200.0)]
     pub sample_rate_hz: f64,
     /// Record length in seconds (default 300, the report's T_ID). Range: 1e-3 .. 1e6 s.
-    #[arg(value_parser = crate::ranges::duration, long, value_name = "SECONDS", default_value_t = 300.0)]
+    #[arg(value_parser = crate::ranges::duration, allow_negative_numbers = true, long, value_name = "SECONDS", default_value_t = 300.0)]
     pub duration: f64,
     /// Test-signal intensity U at the test signal's level (default: Table 3-2's U1 or U2). Range: 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY")]
+    #[arg(value_parser = crate::ranges::intensity, allow_negative_numbers = true, long, value_name = "INTENSITY")]
     pub u0: Option<f64>,
     /// Measurement-noise intensity R at the sensor's level (default: Table 3-2's R1, R2, R3; 0 = none). Range: 0 or 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY")]
+    #[arg(value_parser = crate::ranges::intensity_or_zero, allow_negative_numbers = true, long, value_name = "INTENSITY")]
     pub r0: Option<f64>,
     /// Process-noise (actuator-error) intensity W, shaped like the test signal (default: from --actuator-error). Range: 0 or 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY", conflicts_with = "actuator_error")]
+    #[arg(value_parser = crate::ranges::intensity_or_zero, allow_negative_numbers = true, long, value_name = "INTENSITY", conflicts_with = "actuator_error")]
     pub w0: Option<f64>,
     /// Actuator error as an rms fraction of the test signal: W = F²·U (default 0.1, the report's 10 %). Range: 0 .. 1.
-    #[arg(value_parser = crate::ranges::unit_fraction, long = "actuator-error", value_name = "F")]
+    #[arg(value_parser = crate::ranges::unit_fraction, allow_negative_numbers = true, long = "actuator-error", value_name = "F")]
     pub actuator_error: Option<f64>,
     /// Quantisation step of the outputs (0 = none). Range: 0 or 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "STEP", default_value_t = 0.0)]
+    #[arg(value_parser = crate::ranges::intensity_or_zero, allow_negative_numbers = true, long, value_name = "STEP", default_value_t = 0.0)]
     pub quantization: f64,
     /// Seed of the random generator.
     #[arg(long, default_value_t = 1)]
@@ -187,11 +187,16 @@ pub struct IdentifyArgs {
     pub free: Option<Vec<FreeArg>>,
     /// Measurement-noise intensity R (default: the record's `# r0` comment if > 0, else
     /// estimated from the residuals; the filter needs it). Range: 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity, long, value_name = "INTENSITY")]
+    #[arg(value_parser = crate::ranges::intensity, allow_negative_numbers = true, long, value_name = "INTENSITY")]
     pub r0: Option<f64>,
     /// Process-noise intensity the filter assumes (default: the record's `# w0` comment). Range: 0 or 1e-30 .. 1e30.
-    #[arg(value_parser = crate::ranges::intensity_or_zero, long, value_name = "INTENSITY")]
+    #[arg(value_parser = crate::ranges::intensity_or_zero, allow_negative_numbers = true, long, value_name = "INTENSITY")]
     pub w0: Option<f64>,
+    /// Before the two-step procedure, search each identified frequency over
+    /// [ω/F, F·ω] of its start (a grid a quarter of the half-power width apart): for starts
+    /// farther than a few half-power widths from the truth. Range: 1.001 .. 100.
+    #[arg(value_parser = crate::ranges::scan_factor, allow_negative_numbers = true, long, value_name = "F")]
+    pub scan: Option<f64>,
     /// A truth model to draw beside the start and the estimate (optional).
     #[arg(long, value_name = "MODEL")]
     pub truth: Option<String>,

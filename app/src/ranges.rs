@@ -134,6 +134,11 @@ pub fn unit_fraction(s: &str) -> Result<f64, String> {
     within(s, 0.0, 1.0, true, "")
 }
 
+/// `--scan` (a frequency factor): 1.001 .. 100.
+pub fn scan_factor(s: &str) -> Result<f64, String> {
+    within(s, 1.001, 100.0, false, "")
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

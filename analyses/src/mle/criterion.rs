@@ -173,10 +173,15 @@ impl<'a> DataCriterion<'a> {
     }
 
     fn oe_residuals(&self, v: &[ModeValues]) -> Result<Vec<f64>, MleError> {
+        self.oe_residuals_from(&self.exp.y, v)
+    }
+
+    /// `y0` minus the response of the modes `v`.
+    fn oe_residuals_from(&self, y0: &[f64], v: &[ModeValues]) -> Result<Vec<f64>, MleError> {
         let (n, ni, no) = (self.n(), self.exp.n_in, self.exp.n_out);
         let t = self.exp.sample_time_s;
         let kind = self.exp.output;
-        let mut e = self.exp.y.clone();
+        let mut e = y0.to_vec();
         for m in v {
             let s = sample_with_sensitivities(m.a0, m.a1, t)?;
             let mut q = [0.0; 2];
@@ -602,6 +607,62 @@ impl<'a> DataCriterion<'a> {
             },
             innov,
         ))
+    }
+
+    /// The best $\omega_k^2$ of parameter `p` (an [`Slot::A0`]) on a log grid over
+    /// $[\omega/f, f\omega]$ with the damping ratio and the other parameters held, spaced by
+    /// a quarter of the half-power width ($\zeta/4$ relative, at most 20 000 points): the
+    /// frequency valleys are $\approx 2\zeta\omega$ wide (Fig. 5-3), too narrow for a
+    /// gradient started far from them. Without the filter the other modes' response is
+    /// computed once and each grid point simulates the one mode; with the filter each point
+    /// is a full evaluation.
+    pub fn scan_frequency(&self, alpha: &[f64], p: usize, factor: f64) -> f64 {
+        let Slot::A0(k) = self.layout.slots[p] else {
+            return alpha[p];
+        };
+        let v = self.layout.values(alpha);
+        let (w0, a1) = (v[k].a0.sqrt(), v[k].a1);
+        let zeta = (a1 / (2.0 * w0)).max(1e-4);
+        let ratio = 1.0 + zeta / 4.0;
+        let n = (((factor * factor).ln() / ratio.ln()).ceil() as usize).clamp(2, 20_000);
+        let grid = (0..=n).map(|i| w0 / factor * (factor * factor).powf(i as f64 / n as f64));
+        let mut best = (self.value_at(alpha), alpha[p]);
+        match self.filter {
+            Filter::Kalman { .. } => {
+                for w in grid {
+                    let mut a = alpha.to_vec();
+                    a[p] = w * w;
+                    if let Some(q) = self.layout.slots.iter().position(|s| *s == Slot::A1(k)) {
+                        a[q] = 2.0 * zeta * w;
+                    }
+                    let x = self.value_at(&a);
+                    if x < best.0 {
+                        best = (x, a[p]);
+                    }
+                }
+            }
+            Filter::None => {
+                let mut rest = v.clone();
+                rest.remove(k);
+                let Ok(e_rest) = self.oe_residuals(&rest) else {
+                    return alpha[p];
+                };
+                let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
+                for w in grid {
+                    let mut one = v[k].clone();
+                    one.a0 = w * w;
+                    one.a1 = 2.0 * zeta * w;
+                    let Ok(e) = self.oe_residuals_from(&e_rest, std::slice::from_ref(&one)) else {
+                        continue;
+                    };
+                    let x = self.log_det_r() + 0.5 * self.weighted_mean_square(&e, &rinv);
+                    if x < best.0 {
+                        best = (x, one.a0);
+                    }
+                }
+            }
+        }
+        best.1
     }
 
     /// The scale of $I$: $\frac1{2N}\sum y^TR_d^{-1}y$ (the zero model's misfit).

@@ -86,6 +86,9 @@ pub struct IdentifyOptions {
     pub r0: Option<f64>,
     /// The minimiser.
     pub minimize: MinimizeOptions,
+    /// Before Step 1, search each identified frequency over [ω/f, fω] (`None`: no search;
+    /// see [`DataCriterion::scan_frequency`]).
+    pub scan: Option<f64>,
 }
 
 impl IdentifyOptions {
@@ -103,6 +106,7 @@ impl IdentifyOptions {
                 step_tol: 1e-3,
                 accept_at_limit: false,
             },
+            scan: None,
         }
     }
 }
@@ -208,7 +212,17 @@ fn minimize(
         },
         ..opts.clone()
     };
-    let a0 = crit.layout.start();
+    let mut a0 = crit.layout.start();
+    if let Some(f) = opts.scan {
+        // Frequencies in increasing order, each with the others at their latest values.
+        let mut ps: Vec<usize> = (0..a0.len())
+            .filter(|&p| matches!(crit.layout.slots[p], super::layout::Slot::A0(_)))
+            .collect();
+        ps.sort_by(|a, b| a0[*a].total_cmp(&a0[*b]));
+        for p in ps {
+            a0[p] = crit.scan_frequency(&a0, p, f);
+        }
+    }
     let factor = |c: &DataCriterion, a: &[f64]| -> Result<f64, MleError> {
         let var = c.evaluate_full(a)?.residual_var;
         Ok(var.iter().zip(r_d).map(|(v, r)| v / r).fold(1.0, f64::max))

@@ -233,6 +233,7 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         }),
         modes: a.modes.clone(),
         r0,
+        scan: a.scan,
         ..IdentifyOptions::output_error()
     };
     let bar = indicatif::ProgressBar::new_spinner();
@@ -249,7 +250,7 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         "filter": match filter { Filter::None => "no filter (output error)".to_string(), Filter::Kalman { w0 } => format!("steady-state Kalman filter, W = {w0:e}") },
         "method": opts.method, "free": a.free.as_ref().map(|v| v.iter().map(|f| format!("{f:?}")).collect::<Vec<_>>()),
         "modes": opts.modes, "r0": r0, "output": output.as_str(), "start_model": lm.source,
-        "truth": truth.as_ref().map(|t| t.source.clone()), "minimize": opts.minimize,
+        "truth": truth.as_ref().map(|t| t.source.clone()), "minimize": opts.minimize, "scan": opts.scan,
     });
     let truth_model = truth.as_ref().map(|t| t.model.with_output_kind(output));
     let st = identification_study(&id, &start, truth_model.as_ref(), &exp, &shown, settings);
