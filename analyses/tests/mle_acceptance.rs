@@ -49,8 +49,8 @@ fn roll_axis_means_equal_the_expected_likelihood_minima() {
 ///
 /// A standard deviation from 50 runs has a sampling error of 1/√98 ≈ 10 %: [0.8, 1.25]
 /// is about ±2 of those, so ~5 % of correctly predicted parameters fall outside by chance.
-/// Observed (seeds 1..50, 49 parameters checked): (b) 47 inside, outside mode 10 ω²
-/// (1.253) and mode 14 ω² (1.36); (a) 39 inside, outside mode 9 ω² (2.36), 2ζω (1.50),
+/// Observed (seeds 1..50, 55 parameters checked): (b) 53 inside, outside mode 10 ω²
+/// (1.253) and mode 14 ω² (1.36); (a) 45 inside, outside mode 9 ω² (2.36), 2ζω (1.50),
 /// c₃ (0.75), mode 10 ω² (2.28), 2ζω (1.65), mode 14 ω² (1.63), mode 17 ω² (1.35), 2ζω
 /// (1.32), b₁ (1.28), mode 26 ω² (1.26). The exceptions of (a) are the substitution's: it
 /// reflects TS2 and the rate sensors mode by mode at ω_i, which misses the coupling of the

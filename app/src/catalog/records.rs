@@ -36,7 +36,7 @@ pub fn entries() -> Vec<Entry> {
         e(
             "ident-monte-carlo",
             "ACOSS-16 Recommendations (identification simulation) checking Table 6-4's exact analysis (new)",
-            "new: 50 seeded TS2/rate experiments (300 s) on the first 10 advanced modes, each identified by output-error MLE; the empirical spread of 39 of 49 parameters is within [0.8, 1.25] of the exact analysis (the frequencies of the close pair 9/10 are 2.3× it) and 47 of 49 within it of the experiment's own Fisher information",
+            "new: 50 seeded TS2/rate experiments (300 s) on the first 10 advanced modes, each identified by output-error MLE; the empirical spread of 45 of 55 parameters (predicted error < 10 %) is within [0.8, 1.25] of the exact analysis (the frequencies of the close pair 9/10 are 2.3× it) and 53 of 55 within it of the experiment's own Fisher information",
             RecordsPreset::MonteCarloAdvanced,
         ),
         e(
