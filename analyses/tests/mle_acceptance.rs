@@ -194,3 +194,62 @@ fn convergence_on_a_record_with_the_frequency_search() {
         );
     }
 }
+
+/// The exact analysis extended to the sampled experiment and to process noise
+/// (`mle::predict`: stationary spectra of the ZOH model, TS2 shaping exact, sandwich
+/// H⁻¹(H + M)H⁻¹ for the output-error estimator's coloured residual), checked by 50
+/// seeded experiments with W = 0.01 U₂ on the first 10 advanced modes (TS2, rate, 300 s).
+///
+/// Observed: the process noise dominates — the empirical spread is more than 20 × the
+/// measurement-noise σ for 41 of the 46 checked parameters (up to 550 ×) — and the
+/// sandwich brings it to 0.86–2.4 × for the frequencies and dampings (38 of 46 checked
+/// parameters within [0.8, 1.25]; outside: ω² and 2ζω of the close pair 9/10 (1.3–2.4),
+/// c₃ of mode 9 and c₂ of mode 10 (7.4, 5.9)). The runs' own Hessians are 1.1–1.9 × less
+/// informative than the stationary H (largest for the lightly damped low modes, time
+/// constant 1/ζω = 100 s against the 300 s record that starts at rest): the start-up
+/// transient the stationary analysis leaves out, and a reason for the remaining factors.
+#[test]
+fn process_noise_prediction_matches_the_monte_carlo() {
+    use acoss_analyses::mle::experiment::Design;
+    use acoss_analyses::mle::predict::predict;
+    use acoss_analyses::mle::procedure::{IdentifyOptions, monte_carlo};
+    use acoss_analyses::model::OutputKind;
+    use acoss_analyses::section3::TestSignal;
+    use acoss_analyses::studies::records::advanced_first;
+    let truth = advanced_first(&advanced(), 10, OutputKind::Rate);
+    let base = Design::report(TestSignal::Ts2, OutputKind::Rate);
+    let design = Design {
+        w0: 0.01 * base.u0,
+        ..base
+    };
+    let pr = predict(&truth, &design).unwrap();
+    let opts = IdentifyOptions {
+        r0: Some(design.r0),
+        ..IdentifyOptions::output_error()
+    };
+    let mc = monte_carlo(&truth, &design, &truth, &opts, 50, 1, &|| {}).unwrap();
+    assert_eq!(mc.converged, 50);
+    let (mut n, mut inside, mut dominated) = (0, 0, 0);
+    for (p, s) in mc.stats.iter().enumerate() {
+        // The runs' own Hessians against the stationary H: the same up to the start-up
+        // transient (never more informative than stationary, at most 2× less).
+        let own = s.median_sigma / pr.sigma_r[p];
+        assert!((0.95..=2.0).contains(&own), "{:?}: own/σ_R {own}", s.id);
+        if pr.sigma_rw[p] / s.truth.unwrap().abs() < 0.1 {
+            n += 1;
+            let r = s.std / pr.sigma_rw[p];
+            inside += usize::from((0.8..=1.25).contains(&r));
+            dominated += usize::from(s.std / pr.sigma_r[p] > 20.0);
+            assert!(r > 0.7 && r < 10.0, "{:?}: std/σ_RW {r}", s.id);
+        }
+    }
+    assert!(n >= 40, "{n} checked");
+    assert!(
+        dominated as f64 >= 0.85 * n as f64,
+        "process noise dominates in {dominated} of {n}"
+    );
+    assert!(
+        inside as f64 >= 0.75 * n as f64,
+        "{inside} of {n} within [0.8, 1.25] of the sandwich"
+    );
+}

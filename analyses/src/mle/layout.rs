@@ -77,6 +77,12 @@ impl Layout {
                     m.id, m.omega_rad_per_s, m.zeta
                 )));
             }
+            if structure == Structure::Siso && m.b[0] == 0.0 {
+                return Err(MleError::InvalidModel(format!(
+                    "mode {}: b = 0: the input does not drive this mode, its product cb cannot be identified (remove the mode or start it with b ≠ 0)",
+                    m.id
+                )));
+            }
             let (b, c) = match structure {
                 Structure::Siso => (vec![1.0], vec![m.c[0] * m.b[0]]),
                 Structure::Ilas => (m.b.clone(), m.b.clone()),

@@ -23,6 +23,7 @@
 pub mod criterion;
 pub mod experiment;
 pub mod layout;
+pub mod predict;
 pub mod procedure;
 
 use crate::ident::IdentError;
