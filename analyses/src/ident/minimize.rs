@@ -21,8 +21,12 @@
 //! $\sqrt{J_\text{scale}}$ ($J_\text{scale} = \tfrac12\lVert G_*\rVert^2$), when no step along the
 //! Newton direction decreases $J$, or when the steps stagnate at the rounding floor of the
 //! gradient (scaled step below $10^{-6}\sqrt{J_\text{scale}}$, not shrinking, $J$ unchanged to
-//! $10^{-14}J_\text{scale}$); failing within `max_nr` iterations is an
-//! [`IdentError::NoConvergence`].
+//! $10^{-14}J_\text{scale}$), or when the Newton step is below $10^{-12}$ of every parameter.
+//! A full step that leaves $J$ unchanged is taken; a shortened one must decrease $J$.
+//! Failing within `max_nr` iterations is an [`IdentError::NoConvergence`] (or, with
+//! `accept_at_limit`, the last iterate). `J_scale` is the criterion's
+//! ([`Criterion::scale`]): $\tfrac12\lVert G_*\rVert^2$ for the expected likelihood, $m/N$ for a
+//! record ([`crate::mle::criterion`]).
 
 use super::IdentError;
 use super::ParamKind;
