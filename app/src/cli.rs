@@ -167,7 +167,8 @@ pub enum FreeArg {
 /// `acoss identify`.
 #[derive(Debug, Args)]
 pub struct IdentifyArgs {
-    /// Record: CSV with a time column, then columns named as the model's inputs and outputs.
+    /// Record: CSV with a time column, then columns named as the model's inputs and outputs
+    /// (or a universal file of datasets 58, channels named on their first ID line).
     pub record: PathBuf,
     /// Start (identification) model: file or embedded id; its modes and values are the start.
     #[arg(long, value_name = "MODEL")]

@@ -44,6 +44,11 @@ fn simulate_then_identify_writes_the_record_and_the_identified_model() {
             "channel {j}"
         );
     }
+    // The UFF copy names its channels as the CSV does, and identifies the same.
+    assert_eq!(
+        back.channels.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
+        rec.channels.iter().map(|c| c.name.clone()).collect::<Vec<_>>()
+    );
     // Identify modes 9 and 10 from a start 0.3 % off in ω and 20 % in ζ: the noise-free
     // record gives the truth back (to 1e-6 relative, as the analyses' round trip).
     let truth = acoss_analyses::model::ModalModel::from_toml_str(acoss_assets::ACOSS2_BASELINE.text).unwrap();
@@ -54,10 +59,10 @@ fn simulate_then_identify_writes_the_record_and_the_identified_model() {
     }
     let sp = tmp.path().join("start.toml");
     std::fs::write(&sp, start.to_toml_string()).unwrap();
-    for filter in ["none", "kalman"] {
+    for (filter, file) in [("none", "record.csv"), ("kalman", "record.csv"), ("none", "record.uff")] {
         let mut args = vec![
             "identify",
-            sim.join("record.csv").to_str().unwrap().to_string().leak() as &str,
+            sim.join(file).to_str().unwrap().to_string().leak() as &str,
             "--model",
             sp.to_str().unwrap(),
             "--modes",
@@ -70,13 +75,17 @@ fn simulate_then_identify_writes_the_record_and_the_identified_model() {
         if filter == "kalman" {
             args.extend(["--r0", "1e-24", "--w0", "1e-16"]);
         }
+        if file.ends_with(".uff") {
+            // No design comments in a universal file: R is estimated; give it as the CSV's.
+            args.extend(["--r0", "1e-24"]);
+        }
         let r = acoss(&args);
         assert_eq!(r.code, 0, "{filter}: {}", r.stderr);
         let got = acoss_analyses::model::ModalModel::from_toml_str(
             &std::fs::read_to_string(id.join("identified.toml")).unwrap(),
         )
         .unwrap();
-        assert!(got.provenance.notes.iter().any(|n| n.contains("record.csv")));
+        assert!(got.provenance.notes.iter().any(|n| n.contains(file)));
         for idm in [9, 10] {
             let (a, b) = (got.mode(idm).unwrap(), truth.mode(idm).unwrap());
             assert!(

@@ -4,7 +4,7 @@
 use crate::catalog::figure_product;
 use crate::cli::{FilterArg, FreeArg, IdentifyArgs, MethodArg, SimulateArgs};
 use crate::cmd::run::outputs;
-use crate::context::{OutputArg, TestSignalArg, load_spec, read_text};
+use crate::context::{OutputArg, TestSignalArg, load_spec};
 use crate::error::{BadInput, bad_input};
 use acoss_analyses::fmt::short;
 use acoss_analyses::ident::exact::FreeKind;
@@ -134,15 +134,10 @@ fn record_uff(exp: &Experiment, hdr: &[(String, String)], source: &str) -> Strin
         } else {
             (0..n).map(|k| exp.y[k * no + c - ni]).collect()
         };
-        let id2 = format!("{name} ({unit})");
+        // ID line 1 is the channel name (what readers, ours included, name the channel by).
+        let id2 = format!("{} ({unit}) of {source}", if c < ni { "input" } else { "output" });
         text.push_str(&acoss_analyses::formats::uff::write_58_real(
-            [
-                source,
-                &id2,
-                if c < ni { "input" } else { "output" },
-                "written by acoss simulate",
-                "NONE",
-            ],
+            [name, &id2, "written by acoss simulate", "NONE", "NONE"],
             1,
             (c as i64 + 1, 1),
             (1, 1),
@@ -159,8 +154,26 @@ fn record_uff(exp: &Experiment, hdr: &[(String, String)], source: &str) -> Strin
 pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let d = super::verbs::dest(&a.out, "identify")?;
     let shown = a.record.display().to_string();
-    let text = read_text(&a.record, "record")?;
-    let rec = parse_csv(&text, &shown, None).map_err(|e| BadInput(e.to_string()))?;
+    let bytes = super::files::read_bytes(&a.record, "record")?;
+    // A universal file (datasets 58, one reference) or a CSV record with the design comments.
+    let (rec, text) = if super::files::kind_of(&a.record, &bytes) == Some(super::files::FileKind::Uff) {
+        let u = acoss_analyses::formats::uff::read(&bytes, &shown).map_err(|e| BadInput(e.to_string()))?;
+        let mut recs = acoss_analyses::formats::import::uff_records(&u, &shown).map_err(|e| BadInput(e.to_string()))?;
+        if recs.len() != 1 {
+            return bad_input(format!(
+                "{shown}: {} records (references) of time responses: identify takes one record, inputs and outputs together",
+                recs.len()
+            ));
+        }
+        (recs.remove(0), String::new())
+    } else {
+        let text = String::from_utf8(bytes)
+            .map_err(|_| BadInput(format!("{shown}: not a text (CSV) record or a universal file")))?;
+        (
+            parse_csv(&text, &shown, None).map_err(|e| BadInput(e.to_string()))?,
+            text,
+        )
+    };
     let notes = comment_values(&text);
     let note = |k: &str| notes.iter().find(|(a, _)| a == k).map(|(_, v)| v.clone());
     let lm = load_spec(&a.model)?;
