@@ -237,3 +237,14 @@ fn every_procedure_recovers_a_noise_free_truth() {
     assert!(values.windows(2).all(|w| w[1] < w[0]), "I per order {values:?}");
     let _ = FreeKind::Omega2;
 }
+
+/// Output units follow the sensor: given at the model's own level, shown at the record's.
+#[test]
+fn units_move_between_sensor_levels() {
+    use acoss_analyses::studies::records::unit_at;
+    assert_eq!(unit_at("m", OutputKind::Position, OutputKind::Rate), "m/s");
+    assert_eq!(unit_at("m/s", OutputKind::Rate, OutputKind::Position), "m");
+    assert_eq!(unit_at("m/s²", OutputKind::Acceleration, OutputKind::Rate), "m/s");
+    assert_eq!(unit_at("rad", OutputKind::Position, OutputKind::Acceleration), "rad/s²");
+    assert_eq!(unit_at("m/s", OutputKind::Rate, OutputKind::Rate), "m/s");
+}

@@ -23,15 +23,26 @@ pub const MAX_DRAWN_SAMPLES: usize = 20_000;
 /// Most modes drawn per iteration panel of `acoss identify` (legends must fit).
 pub const MAX_MODE_CURVES: usize = 5;
 
-fn level_unit(unit: &str, kind: OutputKind) -> String {
-    match kind {
-        OutputKind::Position => unit.to_string(),
-        OutputKind::Rate => format!("{unit}/s"),
-        OutputKind::Acceleration => format!("{unit}/s²"),
+/// `unit`, given at the level of `from` (e.g. `m/s` for a rate output), at the level of
+/// `to` (`m`, `m/s`, `m/s²`).
+pub fn unit_at(unit: &str, from: OutputKind, to: OutputKind) -> String {
+    let base = match from {
+        OutputKind::Position => unit,
+        OutputKind::Rate => unit.strip_suffix("/s").unwrap_or(unit),
+        OutputKind::Acceleration => unit
+            .strip_suffix("/s²")
+            .or_else(|| unit.strip_suffix("/s^2"))
+            .unwrap_or(unit),
+    };
+    match to {
+        OutputKind::Position => base.to_string(),
+        OutputKind::Rate => format!("{base}/s"),
+        OutputKind::Acceleration => format!("{base}/s²"),
     }
 }
 
-/// The record's column names and units: time, inputs, outputs.
+/// The record's column names and units: time, inputs, outputs (the outputs' units at the
+/// level of `kind`, from the model's own).
 pub fn record_header(model: &ModalModel, kind: OutputKind) -> Vec<(String, String)> {
     let mut h = vec![("t".to_string(), "s".to_string())];
     h.extend(model.inputs.iter().map(|c| (c.name.clone(), c.unit.clone())));
@@ -39,7 +50,7 @@ pub fn record_header(model: &ModalModel, kind: OutputKind) -> Vec<(String, Strin
         model
             .outputs
             .iter()
-            .map(|c| (c.name.clone(), level_unit(&c.unit, kind))),
+            .map(|c| (c.name.clone(), unit_at(&c.unit, c.kind, kind))),
     );
     h
 }
@@ -102,41 +113,19 @@ pub fn h1_estimate(exp: &Experiment, omega: &[f64], seg: usize) -> Vec<Option<Ve
         .collect()
 }
 
-/// Inverse of a small complex matrix (row-major `m[r * n + c]`, here S_uu indexed
-/// `[a * n + b]`), by Gauss–Jordan with partial pivoting.
+/// Inverse of a small complex matrix (`m[a * n + b]`, symmetric indexing is irrelevant
+/// for the Hermitian S_uu), `None` when it is singular to 1e-12 of its largest pivot.
 fn invert(m: &[c64], n: usize) -> Option<Vec<c64>> {
-    let mut a = m.to_vec();
-    let mut inv = vec![c64::new(0.0, 0.0); n * n];
-    for i in 0..n {
-        inv[i * n + i] = c64::new(1.0, 0.0);
+    let a = faer::Mat::<c64>::from_fn(n, n, |i, j| m[i * n + j]);
+    let lu = a.full_piv_lu();
+    let u = lu.U();
+    let piv: Vec<f64> = (0..n).map(|i| u[(i, i)].norm()).collect();
+    let big = piv.iter().cloned().fold(0.0, f64::max);
+    if big.is_nan() || big <= 0.0 || piv.iter().any(|p| *p <= 1e-12 * big) {
+        return None;
     }
-    let scale = a.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    for c in 0..n {
-        let p = (c..n).max_by(|x, y| a[x * n + c].norm().total_cmp(&a[y * n + c].norm()))?;
-        if a[p * n + c].norm() <= 1e-12 * scale {
-            return None;
-        }
-        for k in 0..n {
-            a.swap(c * n + k, p * n + k);
-            inv.swap(c * n + k, p * n + k);
-        }
-        let d = a[c * n + c].inv();
-        for k in 0..n {
-            a[c * n + k] *= d;
-            inv[c * n + k] *= d;
-        }
-        for r in 0..n {
-            if r != c {
-                let f = a[r * n + c];
-                for k in 0..n {
-                    let (ack, ick) = (a[c * n + k], inv[c * n + k]);
-                    a[r * n + k] -= f * ack;
-                    inv[r * n + k] -= f * ick;
-                }
-            }
-        }
-    }
-    Some(inv)
+    let inv = faer::linalg::solvers::DenseSolveCore::inverse(&lu);
+    Some((0..n * n).map(|k| inv[(k / n, k % n)]).collect())
 }
 
 fn sigma_panel(name: &str, title: &str, unit: &str) -> LinePanel {
@@ -171,11 +160,11 @@ pub fn simulation_study(
     exp: &Experiment,
 ) -> FigureStudy<Value> {
     let kind = design.output;
+    let hdr = record_header(truth, kind);
     let model = truth.with_output_kind(kind);
     let n = exp.n_samples();
     let drawn = n.min(MAX_DRAWN_SAMPLES);
     let t: Vec<f64> = (0..drawn).map(|k| k as f64 * exp.sample_time_s).collect();
-    let hdr = record_header(&model, kind);
     let mut pu = LinePanel::new(
         "inputs",
         "Test signal at the actuators (commanded)",
@@ -404,7 +393,7 @@ pub fn identification_study(
     let unit = start
         .outputs
         .first()
-        .map_or(String::new(), |c| level_unit(&c.unit, exp.output));
+        .map_or(String::new(), |c| unit_at(&c.unit, c.kind, exp.output));
     let mut pg = sigma_panel("sigma", "σ₁(G): identified, start and truth", &unit);
     let with_kind = |m: &ModalModel| m.with_output_kind(exp.output);
     pg.curves.push(Curve::series(

@@ -70,8 +70,7 @@ pub fn simulate(a: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let exp = run_experiment(&lm.model, &design).map_err(user_err(&lm.source));
     bar.finish_and_clear();
     let exp = exp?;
-    let model = lm.model.with_output_kind(output);
-    let hdr = record_header(&model, output);
+    let hdr = record_header(&lm.model, output);
     let comments = format!(
         "# acoss-record/1 written by acoss {} simulate\n# truth = {}\n# test_signal = {}\n# output = {}\n# sample_rate_hz = {}\n# duration_s = {}\n# u0 = {:e}\n# w0 = {:e}\n# r0 = {:e}\n# quantization = {:e}\n# seed = {}\n# The structure is at rest at t = 0; u is the commanded test signal, w (actuator error) and v (sensor noise) are not in the record.\n",
         env!("CARGO_PKG_VERSION"),
@@ -266,8 +265,13 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         "truth": truth.as_ref().map(|t| t.source.clone()), "minimize": opts.minimize, "scan": opts.scan,
     });
     let truth_model = truth.as_ref().map(|t| t.model.with_output_kind(output));
-    let st = identification_study(&id, &start, truth_model.as_ref(), &exp, &shown, settings);
+    // The model as given (its output units at their own level) for the figure.
+    let st = identification_study(&id, &lm.model, truth_model.as_ref(), &exp, &shown, settings);
     let mut model = id.model.clone();
+    // The sensors the record measured, their units at that level.
+    for (o, orig) in model.outputs.iter_mut().zip(&lm.model.outputs) {
+        o.unit = acoss_analyses::studies::records::unit_at(&orig.unit, orig.kind, output);
+    }
     model.name = format!("{}-identified", start.name);
     model.title = format!("{} identified from {shown}", start.title);
     model.provenance.notes.push(format!(
