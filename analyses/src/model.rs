@@ -771,6 +771,11 @@ impl ModalModel {
         m
     }
 
+    /// The ids of the `n` lowest-frequency modes, lowest first.
+    pub fn lowest_mode_ids(&self, n: usize) -> Vec<u32> {
+        self.sorted_by_frequency().modes.iter().take(n).map(|m| m.id).collect()
+    }
+
     /// The single-input single-output model from input `input` to output `output`.
     pub fn siso(&self, input: usize, output: usize) -> Self {
         let mut m = self.clone();

@@ -307,14 +307,7 @@ pub fn table_6_7(
 /// The truncation study: the lowest `n` modes of the truth identified (two-step
 /// minimisation from the true values).
 pub fn truncation_study(lm: &SourcedModel, setup: &NoiseSetup, n: usize) -> Result<(Vec<u32>, BiasStudy), IdentError> {
-    let ids: Vec<u32> = lm
-        .model
-        .sorted_by_frequency()
-        .modes
-        .iter()
-        .take(n)
-        .map(|m| m.id)
-        .collect();
+    let ids = lm.model.lowest_mode_ids(n);
     let study = truncation_bias(
         &lm.model,
         &ids,
@@ -766,15 +759,8 @@ pub fn bounds_coefficient(lm: &SourcedModel) -> f64 {
 /// Fig. 6-3: J per identification-model order, all parameters re-estimated vs add one mode
 /// at a time.
 pub fn fig_6_3(lm: &SourcedModel, setup: &NoiseSetup, n: usize) -> Result<FigureStudy<Value>, IdentError> {
-    let order: Vec<u32> = lm
-        .model
-        .sorted_by_frequency()
-        .modes
-        .iter()
-        // Orders below the truth's: at the truth's own order J = 0 (log₁₀ J = −∞).
-        .take(n.min(lm.model.n_modes().saturating_sub(1)))
-        .map(|m| m.id)
-        .collect();
+    // Orders below the truth's: at the truth's own order J = 0 (log₁₀ J = −∞).
+    let order = lm.model.lowest_mode_ids(n.min(lm.model.n_modes().saturating_sub(1)));
     if order.is_empty() {
         return Err(IdentError::InvalidModel(format!(
             "{}: the order sweep of Fig. 6-3 fits models with fewer modes than the truth: it needs a truth of at least 2 modes (this one has {})",

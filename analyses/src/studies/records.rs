@@ -796,14 +796,7 @@ pub fn roll_axis(baseline: &ModalModel) -> ModalModel {
 /// The first `n` modes of the advanced concept in frequency order (the report's add one
 /// mode at a time, Fig. 6-3) with the given output kind.
 pub fn advanced_first(advanced: &ModalModel, n: usize, kind: OutputKind) -> ModalModel {
-    let ids: Vec<u32> = advanced
-        .sorted_by_frequency()
-        .modes
-        .iter()
-        .take(n)
-        .map(|m| m.id)
-        .collect();
-    advanced.with_modes(&ids).with_output_kind(kind)
+    advanced.with_modes(&advanced.lowest_mode_ids(n)).with_output_kind(kind)
 }
 
 /// The design of the 10-mode Monte Carlo: Test Signal 2, rate sensors, Table 3-2

@@ -145,8 +145,7 @@ fn lik_err(lm: &LoadedModel, e: LikelihoodError) -> anyhow::Error {
 fn truth_model(ctx: &Ctx, p: &LikelihoodPreset) -> anyhow::Result<LoadedModel> {
     let mut lm = ctx.model_or(p.model)?;
     if ctx.uses_report_inputs() && p.model == BASELINE {
-        let ids = lm.model.group("roll").map(|g| g.modes.clone()).unwrap_or_default();
-        lm.model = lm.model.with_modes(&ids).siso(0, 0);
+        lm.model = acoss_analyses::studies::records::roll_axis(&lm.model);
         lm.source
             .push_str(" (roll axis: torque x → rotation x at node 44, modes 9, 10, 11, 16, 22, 26, 29)");
     }

@@ -4,7 +4,6 @@
 
 use super::{Entry, Item, Kind, Preset, Product, Status, figure_product};
 use crate::context::{Ctx, Opt};
-use acoss_analyses::model::ModalModel;
 use acoss_analyses::studies::records;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -47,7 +46,7 @@ pub fn entries() -> Vec<Entry> {
         ),
         e(
             "ident-add-one-mode",
-            "ACOSS-16 Fig. 6-3 (I per identification-model order, add one mode at a time)",
+            "ACOSS-16 Fig. 6-3 on a simulated record (add one mode at a time from data; fig-6-3 is the expected likelihood, new)",
             "I falls with every added mode and levels off as in Fig. 6-3 (from a seeded TS1/position record of the first 10 advanced modes, not the report's expected likelihood of a 78-mode truth); final I equals all modes at once to 2e-5, 55 of 70 estimates within 1σ, the rest in the close pair 9/10 and mode 14",
             RecordsPreset::AddOneMode,
         ),
@@ -60,10 +59,6 @@ pub fn accepts(p: &RecordsPreset) -> Vec<Opt> {
         RecordsPreset::MonteCarloAdvanced | RecordsPreset::MonteCarloRoll => vec![Opt::Seed, Opt::Seeds],
         RecordsPreset::AddOneMode => Vec::new(),
     }
-}
-
-fn embedded(text: &str) -> anyhow::Result<ModalModel> {
-    Ok(ModalModel::from_toml_str(text)?)
 }
 
 /// Runs a preset.
@@ -95,17 +90,27 @@ pub fn run(e: &Item<'_>, p: &RecordsPreset, ctx: &Ctx) -> anyhow::Result<Product
     };
     let st = match p {
         RecordsPreset::MonteCarloAdvanced => {
-            records::monte_carlo_advanced(&embedded(acoss_assets::ACOSS2_ADVANCED.text)?, seeds, seed0, &progress)
-                .map_err(internal)?
-                .0
+            records::monte_carlo_advanced(
+                &crate::context::embedded("acoss2-advanced")?.model,
+                seeds,
+                seed0,
+                &progress,
+            )
+            .map_err(internal)?
+            .0
         }
         RecordsPreset::MonteCarloRoll => {
-            records::monte_carlo_roll(&embedded(acoss_assets::ACOSS2_BASELINE.text)?, seeds, seed0, &progress)
-                .map_err(internal)?
-                .0
+            records::monte_carlo_roll(
+                &crate::context::embedded("acoss2-baseline")?.model,
+                seeds,
+                seed0,
+                &progress,
+            )
+            .map_err(internal)?
+            .0
         }
         RecordsPreset::AddOneMode => {
-            records::add_one_mode(&embedded(acoss_assets::ACOSS2_ADVANCED.text)?)
+            records::add_one_mode(&crate::context::embedded("acoss2-advanced")?.model)
                 .map_err(internal)?
                 .0
         }
