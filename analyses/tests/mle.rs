@@ -248,3 +248,205 @@ fn units_move_between_sensor_levels() {
     assert_eq!(unit_at("rad", OutputKind::Position, OutputKind::Acceleration), "rad/s²");
     assert_eq!(unit_at("m/s", OutputKind::Rate, OutputKind::Rate), "m/s");
 }
+
+/// The segment composition of `covariance_sum` equals the plain recursion
+/// $P_{k+1} = FP_kF^T + Q$ summed over $k < N$: a stable 5×5 system and a double
+/// integrator (the rigid-body case, entries growing like $N^3$), for N = 1 … 1023.
+/// Rounding: each of the ≈ 2 log₂N compositions adds a few ε relative (all terms PSD),
+/// the recursion N ε; bound 1e-12 relative to the largest entry.
+#[test]
+fn covariance_sums_compose_exactly() {
+    use acoss_analyses::mle::predict::covariance_sum;
+    use faer::Mat;
+    let stable = Mat::<f64>::from_fn(5, 5, |i, j| 0.15 * ((1 + 5 * i + 3 * j) as f64).sin());
+    let rigid = Mat::<f64>::from_fn(2, 2, |i, j| [[1.0, 0.005], [0.0, 1.0]][i][j]);
+    for f in [stable, rigid] {
+        let n = f.nrows();
+        let g = Mat::<f64>::from_fn(n, 1, |i, _| 1.0 / (1.0 + i as f64));
+        let q = &g * g.transpose();
+        for steps in [1usize, 2, 7, 64, 1000, 1023] {
+            let fast = covariance_sum(&f, &q, steps);
+            let (mut p, mut s) = (Mat::<f64>::zeros(n, n), Mat::<f64>::zeros(n, n));
+            for _ in 0..steps {
+                s += &p;
+                p = &f * &p * f.transpose() + &q;
+            }
+            let scale = (0..n * n).map(|k| s[(k / n, k % n)].abs()).fold(0.0, f64::max).max(1e-300);
+            let err = (0..n * n)
+                .map(|k| (fast[(k / n, k % n)] - s[(k / n, k % n)]).abs())
+                .fold(0.0, f64::max);
+            assert!(err <= 1e-12 * scale, "N = {steps}: {err:e} of {scale:e}");
+        }
+    }
+}
+
+fn advanced_model() -> ModalModel {
+    ModalModel::from_toml_str(acoss_assets::ACOSS2_ADVANCED.text).unwrap()
+}
+
+/// The finite-record prediction against the stationary one ([`predict`], spectral
+/// quadrature) for the first 10 advanced modes (TS2, rate): the covariance of a record
+/// that starts at rest grows monotonically to the stationary one (P_{k+1} − P_k =
+/// F^kQF^kᵀ ⪰ 0), so the finite record is never more informative, σ_record ≥ σ_stationary
+/// (to the quadrature's 1e-3), and tends to it as the record outgrows the 100 s time
+/// constants: within 1 % at 20 000 s (transient share ≈ τ/2T ≈ 0.3 %).
+#[test]
+fn the_finite_record_prediction_tends_to_the_stationary_one() {
+    use acoss_analyses::mle::predict::{predict, predict_record};
+    use acoss_analyses::studies::records::{advanced_design, advanced_first};
+    let truth = advanced_first(&advanced_model(), 10, OutputKind::Rate);
+    for (seconds, lo, hi) in [(300.0, 0.999, 3.0), (20_000.0, 0.999, 1.01)] {
+        let design = Design {
+            duration_s: seconds,
+            ..advanced_design()
+        };
+        let st = predict(&truth, &design).unwrap();
+        let rec = predict_record(&truth, &design).unwrap();
+        assert_eq!(st.layout.ids, rec.layout.ids);
+        let mut worst: (f64, f64) = (f64::INFINITY, 0.0);
+        for (a, b) in rec.sigma_r.iter().zip(&st.sigma_r) {
+            let r = a / b;
+            worst = (worst.0.min(r), worst.1.max(r));
+            assert!((lo..=hi).contains(&r), "{seconds} s: σ_record/σ_stationary = {r}");
+        }
+        eprintln!("{seconds} s: σ_record/σ_stationary in [{}, {}]", worst.0, worst.1);
+    }
+}
+
+/// A rigid-body mode's information grows with the record length by the power the
+/// sensor and test signal give its sensitivity (ψ = c·z, z the rigid response to the
+/// input): TS2 at rate level is the white test sample itself (∝ N), TS2 at position and
+/// TS1 at rate are random walks (∝ N²), TS1 at position an integrated random walk
+/// (∝ N⁴). Doubling 150 s → 300 s multiplies the diagonal information by 2, 4, 4, 16
+/// (to 1 %: the lower-order terms of the exact sums are O(1/N)).
+#[test]
+fn rigid_body_information_grows_with_the_record_as_its_sensitivity_does() {
+    use acoss_analyses::mle::predict::predict_record;
+    use acoss_analyses::studies::records::advanced_with_rigid;
+    let m = advanced_with_rigid(&advanced_model()).siso(0, 1).with_modes(&[1, 9]);
+    assert_eq!(m.modes[0].omega_rad_per_s, 0.0);
+    for (ts, out, factor) in [
+        (TestSignal::Ts2, OutputKind::Rate, 2.0),
+        (TestSignal::Ts2, OutputKind::Position, 4.0),
+        (TestSignal::Ts1, OutputKind::Rate, 4.0),
+        (TestSignal::Ts1, OutputKind::Position, 16.0),
+    ] {
+        let info = |seconds: f64| {
+            let d = Design {
+                duration_s: seconds,
+                ..Design::report(ts, out)
+            };
+            let p = predict_record(&m.with_output_kind(out), &d).unwrap();
+            // The rigid mode (id 1) has only its product cb free: parameter 0.
+            assert_eq!(p.layout.ids[0].mode, 1);
+            assert_eq!(p.layout.ids.iter().filter(|i| i.mode == 1).count(), 1);
+            p.information[(0, 0)]
+        };
+        let r = info(300.0) / info(150.0);
+        assert!((r / factor - 1.0).abs() < 0.01, "{ts:?}/{out:?}: ×{r}, expected ×{factor}");
+    }
+}
+
+/// Rigid-body modes in the identification model: ω = ζ = 0 held, b and c identified;
+/// a noise-free record of a rigid body and two flexible modes (advanced, 3×3, TS1 and
+/// position — information ∝ N⁴ — and TS2 and rate) gives the truth to 1e-6 from b, c 20 %
+/// off, without the filter and with it at position level (the filter of a rigid body needs
+/// its position observed: at rate level it refuses with a message).
+#[test]
+fn rigid_body_coefficients_from_a_noise_free_record() {
+    use acoss_analyses::studies::records::advanced_with_rigid;
+    let truth = advanced_with_rigid(&advanced_model()).with_modes(&[1, 2, 9, 10]);
+    for (ts, out) in [(TestSignal::Ts1, OutputKind::Position), (TestSignal::Ts2, OutputKind::Rate)] {
+        let t = truth.with_output_kind(out);
+        let design = Design {
+            duration_s: 60.0,
+            r0: 0.0,
+            w0: 0.0,
+            ..Design::report(ts, out)
+        };
+        let exp = simulate(&t, &design).unwrap();
+        let start = perturbed(&t, 0.002, 0.05, 0.2);
+        let lay = Layout::new(&start, None, None).unwrap();
+        assert!(
+            lay.ids.iter().filter(|i| i.mode == 1).all(|i| matches!(i.kind, ParamKind::B(_) | ParamKind::C(_))),
+            "rigid-body mode: influence coefficients only"
+        );
+        let tv = truth_values(&t, &lay);
+        // Errors relative to the parameter, or for an influence coefficient to the mode's
+        // largest free coefficient (the rigid rotations have exact zeros, modes 9 and 10
+        // elements 1e-7 of their vectors' size).
+        let size: Vec<f64> = lay
+            .ids
+            .iter()
+            .zip(&tv)
+            .map(|(id, v)| match id.kind {
+                ParamKind::B(_) | ParamKind::C(_) => lay
+                    .ids
+                    .iter()
+                    .zip(&tv)
+                    .filter(|(j, _)| j.mode == id.mode && matches!(j.kind, ParamKind::B(_) | ParamKind::C(_)))
+                    .map(|(_, w)| w.unwrap().abs())
+                    .fold(0.0, f64::max),
+                _ => v.unwrap().abs(),
+            })
+            .collect();
+        let max_rel_error = |est: &[f64], tv: &[Option<f64>]| {
+            est.iter()
+                .zip(tv)
+                .zip(&size)
+                .map(|((e, t), s)| (e - t.unwrap()).abs() / s)
+                .fold(0.0, f64::max)
+        };
+        let oe = identify(&exp, &start, &IdentifyOptions::output_error()).unwrap();
+        let e = max_rel_error(&oe.estimate, &tv);
+        assert!(e < 1e-6, "{ts:?}/{out:?} output error: {e:e}");
+        let kal = IdentifyOptions {
+            filter: Filter::Kalman { w0: 1e-12 * design.u0 },
+            r0: Some(1e-20),
+            ..IdentifyOptions::output_error()
+        };
+        match (out, identify(&exp, &start, &kal)) {
+            (OutputKind::Position, Ok(k)) => {
+                let e = max_rel_error(&k.estimate, &tv);
+                assert!(e < 1e-6, "{ts:?}/{out:?} Kalman: {e:e}");
+            }
+            (OutputKind::Rate, Err(err)) => {
+                let msg = err.to_string();
+                assert!(msg.contains("rigid"), "{msg}");
+            }
+            (o, r) => panic!("{o:?}: unexpected {:?}", r.map(|k| k.estimate)),
+        }
+    }
+}
+
+/// The finite-record information is the expectation of a record's own information: the
+/// mean of 40 records' Gauss–Newton information at the truth (`information_spread`)
+/// against `predict_record`, diagonal by diagonal, within 4 standard errors of the mean
+/// (from the records' own spread). Two rigid-body modes and the close pair 9/10 of the
+/// advanced concept, TS2 and rate, 120 s. The spread prediction is never below the
+/// expected-information bound by more than sampling (Jensen: E[𝓘⁻¹] ⪰ E[𝓘]⁻¹).
+#[test]
+fn the_finite_record_information_is_the_mean_record_information() {
+    use acoss_analyses::mle::predict::{information_spread, predict_record};
+    use acoss_analyses::studies::records::{advanced_design, advanced_with_rigid};
+    let truth = advanced_with_rigid(&advanced_model()).with_modes(&[1, 2, 9, 10]);
+    let design = Design {
+        duration_s: 120.0,
+        ..advanced_design()
+    };
+    let pr = predict_record(&truth, &design).unwrap();
+    let sp = information_spread(&truth, &design, 40, 7).unwrap();
+    assert_eq!(pr.layout.ids, sp.layout.ids);
+    let m = sp.records as f64;
+    let mut worst = 0.0f64;
+    for p in 0..pr.layout.n_params() {
+        let xs: Vec<f64> = sp.diagonals.iter().map(|d| d[p]).collect();
+        let mean = xs.iter().sum::<f64>() / m;
+        let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1.0)).sqrt();
+        let z = (mean - pr.information[(p, p)]) / (sd / m.sqrt()).max(1e-12 * mean);
+        worst = worst.max(z.abs());
+        assert!(z.abs() < 4.0, "{:?}: mean {mean:e}, predicted {:e}, {z} SE", pr.layout.ids[p], pr.information[(p, p)]);
+        assert!(sp.sigma[p] >= 0.9 * pr.sigma_r[p], "{:?}: spread σ below the bound", pr.layout.ids[p]);
+    }
+    eprintln!("largest deviation {worst:.2} SE");
+}

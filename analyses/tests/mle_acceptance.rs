@@ -44,17 +44,22 @@ fn roll_axis_means_equal_the_expected_likelihood_minima() {
 
 /// `acoss2-advanced`, first 10 modes, TS2 and rate sensors, 300 s, 50 seeds: the empirical
 /// standard deviation of every parameter whose predicted relative error is below 10 %
-/// against (a) the exact analysis (Table 6-4's method with the Section 5 substitutions)
-/// and (b) the experiment's own Fisher information (median of the runs' [N∇²I]⁻¹).
+/// against (a) the exact analysis (Table 6-4's method with the Section 5 substitutions),
+/// (b) the exact analysis extended to the sampled finite record from rest
+/// (`predict_record`, the expected Fisher information E[𝓘]), (c) the same with the
+/// record-to-record variation of the information (`information_spread`: E[𝓘⁻¹] over 50
+/// test signals drawn apart from the Monte Carlo's, at the truth), and (d) the runs' own
+/// (N∇²I)⁻¹ at their estimates (root mean square).
 ///
 /// A standard deviation from 50 runs has a sampling error of 1/√98 ≈ 10 %: [0.8, 1.25]
 /// is about ±2 of those, so ~5 % of correctly predicted parameters fall outside by chance.
-/// Observed (seeds 1..50, 55 parameters checked): (b) 53 inside, outside mode 10 ω²
-/// (1.253) and mode 14 ω² (1.36); (a) 45 inside, outside mode 9 ω² (2.36), 2ζω (1.50),
-/// c₃ (0.75), mode 10 ω² (2.28), 2ζω (1.65), mode 14 ω² (1.63), mode 17 ω² (1.35), 2ζω
-/// (1.32), b₁ (1.28), mode 26 ω² (1.26). The exceptions of (a) are the substitution's: it
-/// reflects TS2 and the rate sensors mode by mode at ω_i, which misses the coupling of the
-/// close pair 9/10 (1.99 and 2.09 rad/s); (b), exact for the sampled experiment, agrees.
+/// Observed (seeds 1..50, 55 parameters checked): (a) 45 inside, outside mode 9 ω² (2.36),
+/// 2ζω (1.50), c₃ (0.75), mode 10 ω² (2.28), 2ζω (1.65), mode 14 ω² (1.63), mode 17 ω²
+/// (1.35), 2ζω (1.32), b₁ (1.28), mode 26 ω² (1.26); (b) 47 inside (mode 9 ω² 1.69,
+/// mode 10 ω² 1.67: the finite record and the coupling of the close pair 9/10 explain a
+/// third of (a)'s excess); (c) all 55 inside (0.82–1.24): modes 9 and 10 have
+/// 1/ζω = 100 s, a third of the record, so one record's information about their frequency
+/// varies by 0.6–2.5× in σ and the spread is E[𝓘⁻¹] > E[𝓘]⁻¹ (Jensen); (d) 54 inside.
 #[test]
 fn advanced_monte_carlo_matches_the_exact_analysis() {
     let (_, cmp) = monte_carlo_advanced(&advanced(), 50, 1, &|| {}).unwrap();
@@ -63,6 +68,17 @@ fn advanced_monte_carlo_matches_the_exact_analysis() {
     let inside = |f: &dyn Fn(&&&acoss_analyses::studies::records::Comparison) -> bool| checked.iter().filter(f).count();
     let fisher = inside(&|c| (0.8..=1.25).contains(&c.ratio_fisher));
     let exact = inside(&|c| (0.8..=1.25).contains(&c.ratio));
+    let record = inside(&|c| (0.8..=1.25).contains(&c.ratio_record));
+    let spread = inside(&|c| (0.8..=1.25).contains(&c.ratio_spread));
+    for c in &checked {
+        eprintln!(
+            "{:<22} exact {:.3} record {:.3} spread {:.3} own {:.3}",
+            c.parameter, c.ratio, c.ratio_record, c.ratio_spread, c.ratio_fisher
+        );
+    }
+    eprintln!("exact {exact}, record {record}, spread {spread}, own {fisher} of {}", checked.len());
+    assert_eq!(spread, checked.len(), "with the record-to-record variation: {spread} of {}", checked.len());
+    assert!(record >= exact, "the finite record predicts at least as many as the stationary analysis");
     assert!(
         fisher as f64 >= 0.9 * checked.len() as f64,
         "Fisher: {fisher} of {}",
@@ -81,18 +97,31 @@ fn advanced_monte_carlo_matches_the_exact_analysis() {
 }
 
 /// Add one mode at a time (Fig. 6-3) on a TS1/position record of the first 10 advanced
-/// modes: I falls with every added mode and levels off, and the final I equals all modes
-/// at once to 1e-4 (observed −38.9097 against −38.9105). The estimates agree within one
-/// σ for 55 of 70 parameters (the report: "essentially the same results"); the others are
-/// in modes 9, 10 and 14 (up to 270 σ for mode 9's c₃): mode 9 is estimated before its
-/// neighbour at 5 % distance is in the model — the report's own caveat that some modes
-/// must be added two or three at a time. The test asserts ≥ 50 of 70 and that every
-/// parameter beyond 1 σ belongs to those modes.
+/// modes: I falls with every added group and levels off, the final I equals all modes at
+/// once to 1e-4, and every estimate agrees with all at once within one σ of the
+/// all-at-once estimate (the report: "essentially the same results"). Modes closer than
+/// 10 × (5-40)'s bound are added together (the report's "two or three modes would have to
+/// be added at one time"): 9+10 (5 % apart), 14+15 (6 %), 22+23+24 (6 %, 7 %) — observed
+/// 70 of 70 within 1 σ, the largest 0.43 σ. Strictly one at a time the close pair fails:
+/// observed 55 of 70, up to 270 σ (mode 9's c₃), all in modes 9, 10, 14 — mode 9 is
+/// estimated before its neighbour is in the model. The test asserts both.
 #[test]
 fn add_one_mode_lowers_i_with_every_mode() {
-    let (_, add, all, diffs) = add_one_mode(&advanced()).unwrap();
+    let (_, chk) = add_one_mode(&advanced()).unwrap();
+    let (add, all) = (&chk.add, &chk.all);
     let v: Vec<f64> = add.stages.iter().map(|s| s.value).collect();
-    assert_eq!(v.len(), 10);
+    let labels: Vec<&str> = add.stages.iter().map(|s| s.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "order 2: modes 9, 10 added together",
+            "order 4: modes 14, 15 added together",
+            "order 5: mode 17 added",
+            "order 6: mode 21 added",
+            "order 9: modes 22, 23, 24 added together",
+            "order 10: mode 26 added"
+        ]
+    );
     assert!(v.windows(2).all(|w| w[1] < w[0]), "{v:?}");
     assert!(
         (add.value - all.value).abs() <= 1e-4 * all.value.abs(),
@@ -100,10 +129,13 @@ fn add_one_mode_lowers_i_with_every_mode() {
         add.value,
         all.value
     );
-    assert_eq!(diffs.len(), 70);
-    let within = diffs.iter().filter(|d| **d <= 1.0).count();
-    assert!(within >= 50, "{within} of 70 within 1 σ");
-    for (p, d) in diffs.iter().enumerate() {
+    assert_eq!(chk.diffs.len(), 70);
+    for (p, d) in chk.diffs.iter().enumerate() {
+        assert!(*d <= 1.0, "{:?}: {d} σ", add.ids[p]);
+    }
+    let within = chk.strict_diffs.iter().filter(|d| **d <= 1.0).count();
+    assert!(within >= 50, "strictly one at a time: {within} of 70 within 1 σ");
+    for (p, d) in chk.strict_diffs.iter().enumerate() {
         if *d > 1.0 {
             assert!([9, 10, 14].contains(&add.ids[p].mode), "{:?}: {d} σ", add.ids[p]);
         }
@@ -252,4 +284,50 @@ fn process_noise_prediction_matches_the_monte_carlo() {
         inside as f64 >= 0.75 * n as f64,
         "{inside} of {n} within [0.8, 1.25] of the sandwich"
     );
+}
+
+/// Rigid-body modes in the exact identifiability analysis (ACOSS-16 Recommendations),
+/// checked by Monte Carlo: the first 10 advanced modes and two synthetic rigid-body
+/// rotations (`advanced_with_rigid`), TS2 and rate, 300 s, 50 seeds, identified with the
+/// rigid-body b and c free; the empirical spread against the finite-record analysis
+/// (`predict_record`) and with the record-to-record variation (`information_spread`).
+/// Tolerance: [0.8, 1.25] is about ±2 sampling standard errors of a standard deviation
+/// from 50 runs (1/√98 ≈ 0.10 relative). Observed: all 57 checked within [0.8, 1.25] with
+/// the record-to-record variation; 45 of 57 of the finite-record bound alone (the same
+/// modes as in the 10-mode case).
+#[test]
+fn rigid_body_monte_carlo_matches_the_finite_record_analysis() {
+    use acoss_analyses::studies::records::monte_carlo_rigid;
+    let (_, cmp) = monte_carlo_rigid(&advanced(), 50, 1, &|| {}).unwrap();
+    let checked: Vec<_> = cmp.iter().filter(|c| c.checked).collect();
+    for c in &cmp {
+        eprintln!(
+            "{:<22} rel {:>9.2e} ratio {:.3} spread {:.3} own {:.3} bias {:.2} SE{}",
+            c.parameter,
+            c.predicted_relative,
+            c.ratio,
+            c.ratio_spread,
+            c.ratio_fisher,
+            c.bias_in_se,
+            if c.checked { "" } else { " (not checked)" }
+        );
+    }
+    assert!(checked.len() >= 50, "{} checked", checked.len());
+    // Every checked parameter, rigid-body ones included, against the prediction with the
+    // record-to-record variation of the information.
+    for c in &checked {
+        assert!((0.8..=1.25).contains(&c.ratio_spread), "{}: {}", c.parameter, c.ratio_spread);
+        assert!(c.bias_in_se.abs() < 4.0, "{}: bias {} SE", c.parameter, c.bias_in_se);
+    }
+    // All 16 rigid-body coefficients (also those whose truth is 0, not in the checked set):
+    // their own information is ergodic under TS2/rate, and the finite-record bound holds
+    // to 1.3 (observed 1.01–1.28: the correlation with the close pair 9/10 carries some of
+    // those modes' record-to-record variation); with it, within [0.8, 1.25].
+    let rigid: Vec<_> = cmp.iter().filter(|c| c.parameter.starts_with("mode 1 ") || c.parameter.starts_with("mode 2 ")).collect();
+    assert_eq!(rigid.len(), 16, "two rigid-body modes, 8 free coefficients each");
+    assert!(rigid.iter().any(|c| c.checked));
+    for c in &rigid {
+        assert!((0.8..=1.3).contains(&c.ratio), "{}: {}", c.parameter, c.ratio);
+        assert!((0.8..=1.25).contains(&c.ratio_spread), "{}: {}", c.parameter, c.ratio_spread);
+    }
 }

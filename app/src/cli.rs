@@ -198,6 +198,10 @@ pub struct IdentifyArgs {
     /// farther than a few half-power widths from the truth. Range: 1.001 .. 100.
     #[arg(value_parser = crate::ranges::scan_factor, allow_negative_numbers = true, long, value_name = "F")]
     pub scan: Option<f64>,
+    /// With `--method add-one-mode`: modes closer than F times the bound of (5-40),
+    /// |Δω|/ω < F·2ζ, are added together (0: strictly one at a time; default 10). Range: 0 .. 1000.
+    #[arg(value_parser = crate::ranges::add_together, allow_negative_numbers = true, long, value_name = "F")]
+    pub add_together: Option<f64>,
     /// A truth model to draw beside the start and the estimate (optional).
     #[arg(long, value_name = "MODEL")]
     pub truth: Option<String>,

@@ -139,6 +139,11 @@ pub fn scan_factor(s: &str) -> Result<f64, String> {
     within(s, 1.001, 100.0, false, "")
 }
 
+/// `--add-together`: 0 .. 1000.
+pub fn add_together(s: &str) -> Result<f64, String> {
+    within(s, 0.0, 1000.0, false, "")
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

@@ -141,6 +141,19 @@ impl<'a> DataCriterion<'a> {
         {
             return Err(MleError::option("w0", w0, "must be finite and ≥ 0"));
         }
+        if matches!(filter, Filter::Kalman { .. })
+            && exp.output != OutputKind::Position
+            && let Some(m) = layout.base.iter().find(|m| m.a0 == 0.0 && m.a1 == 0.0)
+        {
+            return Err(MleError::InvalidModel(format!(
+                "mode {}: a rigid-body mode seen at {} level has an unobservable position, so the steady-state Kalman filter does not exist; identify it without the filter (--filter none) or from position measurements",
+                m.id,
+                match exp.output {
+                    OutputKind::Rate => "rate",
+                    _ => "acceleration",
+                }
+            )));
+        }
         Ok(DataCriterion {
             layout,
             exp,

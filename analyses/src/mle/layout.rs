@@ -3,6 +3,12 @@
 //! Analysis Software", (5-26a)): the SISO product $c_ib_i$, the ILAS $b_i$ ($c_i = b_i$), or
 //! non-ILAS $b_i$ and $c_i$ with the element of largest share eliminated (held at its
 //! starting value, (5-41)), exactly as [`crate::ident::exact`] does.
+//!
+//! A rigid-body mode (ω = 0 and ζ = 0 in the starting model) keeps $\omega^2 = 2\zeta\omega = 0$
+//! and has only its influence coefficients identified — the adaptation the report says
+//! its program "could" take (Section 5, after (5-26): the stationary analysis "precludes
+//! the identification of rigid-body input and output influence vectors"). Its information
+//! grows faster than the record length; [`super::predict::predict_record`] predicts it.
 
 use super::MleError;
 use crate::ident::approx::choose_elimination;
@@ -55,6 +61,50 @@ pub struct Layout {
     pub ids: Vec<ParamId>,
     /// The model the layout came from (channels, labels, provenance).
     pub source: ModalModel,
+    /// Two or more rigid-body modes: the elements held to fix their mixing.
+    pub rigid: Option<RigidHold>,
+}
+
+/// Two or more rigid-body modes share the root $s = 0$, so only
+/// $D = \sum_i c_ib_i^T$ is identifiable: any invertible $M$ gives the same response with
+/// $B' = BM$, $C' = CM^{-T}$ (ILAS: any orthogonal $M$). The layout holds, for the $r$
+/// rigid-body modes, the $r\times r$ block of $B$ at the input rows chosen by pivoting
+/// (non-ILAS, $r^2$ elements, so $r(n_i + n_o - r)$ stay free: the dimension of rank-$r$
+/// $n_o\times n_i$ matrices), or its strictly upper triangle (ILAS, $r(r-1)/2$ elements).
+/// With one rigid-body mode the report's elimination (5-41) applies as to any mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidHold {
+    /// Indices of the rigid-body modes in the model's mode list.
+    pub modes: Vec<usize>,
+    /// The input rows of the held block, in pivot order.
+    pub rows: Vec<usize>,
+}
+
+/// Rows of `b` (n_i × r, column-major per mode) by partial pivoting: for each column the
+/// unused row of largest residual after eliminating the previous pivots; `None` when the
+/// block is singular (the rigid-body modes' b are linearly dependent).
+fn pivot_rows(cols: &[Vec<f64>]) -> Option<Vec<usize>> {
+    let mut work: Vec<Vec<f64>> = cols.to_vec();
+    let ni = work.first().map_or(0, |c| c.len());
+    let scale = work.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    let mut rows = Vec::new();
+    for j in 0..work.len() {
+        let (l, v) = (0..ni)
+            .filter(|l| !rows.contains(l))
+            .map(|l| (l, work[j][l]))
+            .fold((usize::MAX, 0.0f64), |a, (l, v)| if v.abs() > a.1.abs() { (l, v) } else { a });
+        if l == usize::MAX || v.abs() <= 1e-12 * scale {
+            return None;
+        }
+        for k in j + 1..work.len() {
+            let f = work[k][l] / v;
+            for i in 0..ni {
+                work[k][i] -= f * work[j][i];
+            }
+        }
+        rows.push(l);
+    }
+    Some(rows)
 }
 
 impl Layout {
@@ -67,13 +117,50 @@ impl Layout {
         let structure = Structure::of(model);
         let (n_in, n_out) = (model.n_inputs(), model.n_outputs());
         let is_free = |k: FreeKind| free.is_none_or(|f| f.contains(&k));
+        let rigid_modes: Vec<usize> = (0..model.modes.len())
+            .filter(|&k| model.modes[k].omega_rad_per_s == 0.0 && model.modes[k].zeta == 0.0)
+            .collect();
+        let rigid = if rigid_modes.len() >= 2 {
+            let r = rigid_modes.len();
+            if structure == Structure::Siso {
+                return Err(MleError::InvalidModel(format!(
+                    "{r} rigid-body modes in a single-input single-output model: only the sum of their products cb is identifiable; keep one rigid-body mode"
+                )));
+            }
+            let cols: Vec<Vec<f64>> = rigid_modes.iter().map(|&k| model.modes[k].b.clone()).collect();
+            let rows = if r <= n_in { pivot_rows(&cols) } else { None };
+            let Some(rows) = rows else {
+                return Err(MleError::InvalidModel(format!(
+                    "{r} rigid-body modes (ids {}) with {n_in} inputs: their b vectors must be linearly independent (several modes at the same root s = 0 are identifiable only through Σ c bᵀ; keep at most as many rigid-body modes as independent input directions)",
+                    rigid_modes.iter().map(|&k| model.modes[k].id.to_string()).collect::<Vec<_>>().join(", ")
+                )));
+            };
+            Some(RigidHold {
+                modes: rigid_modes.clone(),
+                rows,
+            })
+        } else {
+            None
+        };
+        // Elements held for the rigid group: (mode index, input row).
+        let held_rigid = |k: usize, l: usize| -> bool {
+            rigid.as_ref().is_some_and(|h| {
+                h.modes.iter().position(|&m| m == k).is_some_and(|i| {
+                    h.rows.iter().position(|&r| r == l).is_some_and(|j| match structure {
+                        Structure::Ilas => j < i,
+                        _ => true,
+                    })
+                })
+            })
+        };
         let mut base = Vec::new();
         let mut slots = Vec::new();
         let mut ids = Vec::new();
         for (k, m) in model.modes.iter().enumerate() {
-            if !(m.omega_rad_per_s > 0.0 && m.zeta > 0.0) {
+            let is_rigid = m.omega_rad_per_s == 0.0 && m.zeta == 0.0;
+            if !(is_rigid || (m.omega_rad_per_s > 0.0 && m.zeta > 0.0)) {
                 return Err(MleError::InvalidModel(format!(
-                    "mode {}: ω = {} rad/s, ζ = {}: an identified mode needs ω > 0 and ζ > 0 (start a rigid-body mode at a small ω and ζ)",
+                    "mode {}: ω = {} rad/s, ζ = {}: an identified mode needs ω > 0 and ζ > 0, or ω = 0 and ζ = 0 (a rigid-body mode: its b and c are identified, ω and ζ held at 0)",
                     m.id, m.omega_rad_per_s, m.zeta
                 )));
             }
@@ -102,16 +189,26 @@ impl Layout {
                 slots.push(s);
                 ids.push(ParamId { mode: m.id, kind });
             };
-            if is_free(FreeKind::Omega2) {
+            if is_free(FreeKind::Omega2) && !is_rigid {
                 push(Slot::A0(k), ParamKind::Omega2);
             }
-            if is_free(FreeKind::TwoZetaOmega) {
+            if is_free(FreeKind::TwoZetaOmega) && !is_rigid {
                 push(Slot::A1(k), ParamKind::TwoZetaOmega);
             }
             if is_free(FreeKind::Influence) {
                 match structure {
                     Structure::Siso => push(Slot::C(k, 0), ParamKind::Cb),
-                    Structure::Ilas => (0..n_in).for_each(|l| push(Slot::B(k, l), ParamKind::B(l))),
+                    Structure::Ilas => (0..n_in)
+                        .filter(|&l| !held_rigid(k, l))
+                        .for_each(|l| push(Slot::B(k, l), ParamKind::B(l))),
+                    Structure::NonIlas if rigid.as_ref().is_some_and(|h| h.modes.contains(&k)) => {
+                        for l in (0..n_in).filter(|&l| !held_rigid(k, l)) {
+                            push(Slot::B(k, l), ParamKind::B(l));
+                        }
+                        for j in 0..n_out {
+                            push(Slot::C(k, j), ParamKind::C(j));
+                        }
+                    }
                     Structure::NonIlas => {
                         let elim = choose_elimination(&m.b, &m.c).kind;
                         for l in 0..n_in {
@@ -141,6 +238,7 @@ impl Layout {
             slots,
             ids,
             source: model.clone(),
+            rigid,
         })
     }
 

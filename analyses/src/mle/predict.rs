@@ -224,3 +224,318 @@ pub fn predict(model: &ModalModel, design: &Design) -> Result<Prediction, MleErr
         points: th.len(),
     })
 }
+
+/// The expected Fisher information of a finite record that starts at rest: the exact
+/// analysis for rigid-body modes and start-up transients.
+///
+/// # Purpose
+/// The stationary analyses (Section 5's $[\nabla^2I^*]^{-1}/T_{ID}$ and [`predict`]) need
+/// every mode asymptotically stable: "the residual covariance … grows without bound"
+/// otherwise, which "precludes the identification of rigid-body input and output influence
+/// vectors" (Section 5, after (5-26)). ACOSS-16's recommendation: "the capability to
+/// identify rigid-body modes … should be added to the exact identifiability analysis".
+/// This function gives, for the sampled output-error experiment of
+/// [`super::experiment::simulate`] ($N$ samples from rest, TS1 or the differenced TS2,
+/// position or rate sensors, measurement noise $R_d = (R/T)I$),
+/// $$\mathcal I_N = \sum_{k=0}^{N-1}E\big[\psi_k^TR_d^{-1}\psi_k\big],$$
+/// $\psi_k = \partial\hat y_k/\partial\alpha$, whose inverse is the Cramér–Rao bound of the
+/// estimate. It holds for rigid-body modes (whose $b$, $c$ information grows like $N^3$ or
+/// faster with position sensors) and includes the start-up transient of lightly damped
+/// modes that the stationary analysis leaves out.
+///
+/// # Method
+/// Every $\psi_k$ is linear in the state $X_k$ of the per-mode sensitivity filters of
+/// [`super::criterion`] driven by one input with unit modal force (the inputs are
+/// independent and alike, so one covariance serves all): per mode the response $z$ and,
+/// when $\omega^2$ or $2\zeta\omega$ is free, $\partial z/\partial a_0$, $\partial z/\partial a_1$
+/// (the exactly sampled $6\times6$ system), and for TS2 the previous white sample.
+/// $X_{k+1} = FX_k + Gv_k$, $E[v_k^2] = U/T$, $X_0 = 0$. The sum of the covariances
+/// $S_N = \sum_{k<N}P_k$ comes from the segment composition
+/// $$\Phi_{a+b} = \Phi_a\Phi_b,\quad P_{a+b} = \Phi_aP_b\Phi_a^T + P_a,\quad
+///   S_{a+b} = S_a + \Phi_aS_b\Phi_a^T + b\,P_a$$
+/// by binary powers of the one-step segment $(F,\ GG^TU/T,\ 0)$: $O(n_x^3\log N)$,
+/// every term positive semidefinite (no cancellation, also for the polynomial growth of
+/// rigid-body modes). Then $[\mathcal I_N]_{pq} = \sum_l\sum_{t,s}
+/// (o_t^TR_d^{-1}o_s)\,[S_N]_{r_tr_s}$ over the terms $o\,X^{(l)}_r$ of $\psi_p$, $\psi_q$.
+///
+/// # Limits
+/// Measurement noise only (process noise: [`predict`], stationary models). The bound is
+/// the unconditional Cramér–Rao bound; the estimate's spread equals it when the record's
+/// own information is close to its expectation (ergodic signals: flexible modes over
+/// many time constants, a rigid body's rate under TS2). A rigid body seen at position
+/// level, or at rate level under TS1, has a random-walk sensitivity whose information
+/// varies from record to record by O(1): the spread is then larger than this bound
+/// (E[𝓘⁻¹] > E[𝓘]⁻¹, checked by the Monte Carlo in `analyses/tests/mle_acceptance.rs`).
+pub fn predict_record(model: &ModalModel, design: &Design) -> Result<RecordPrediction, MleError> {
+    design.validate()?;
+    if design.output == OutputKind::Acceleration {
+        return Err(MleError::InvalidModel(
+            "the finite-record prediction is implemented for position and rate sensors".into(),
+        ));
+    }
+    if design.r0 <= 0.0 {
+        return Err(MleError::option(
+            "r0",
+            design.r0,
+            "the prediction needs measurement noise R > 0",
+        ));
+    }
+    let lay = Layout::new(model, None, None)?;
+    let v = lay.values(&lay.start());
+    let t = design.sample_time_s;
+    let (ni, no, np) = (lay.n_in, lay.n_out, lay.n_params());
+    let nm = v.len();
+    // State layout: per mode z (2), then ξ0 (2) and ξ1 (2) when the frequency parameters
+    // are free; TS2's previous sample last.
+    let mut need = vec![[false; 2]; nm];
+    for s in &lay.slots {
+        match *s {
+            Slot::A0(k) => need[k][0] = true,
+            Slot::A1(k) => need[k][1] = true,
+            _ => {}
+        }
+    }
+    let mut iz = vec![0; nm];
+    let mut ixi = vec![[usize::MAX; 2]; nm];
+    let mut nx = 0;
+    for k in 0..nm {
+        iz[k] = nx;
+        nx += 2;
+        for j in 0..2 {
+            if need[k][j] {
+                ixi[k][j] = nx;
+                nx += 2;
+            }
+        }
+    }
+    let ts2 = design.test_signal == TestSignal::Ts2;
+    let is = nx;
+    if ts2 {
+        nx += 1;
+    }
+    let mut f = Mat::<f64>::zeros(nx, nx);
+    let mut g = Mat::<f64>::zeros(nx, 1);
+    for (k, m) in v.iter().enumerate() {
+        let s = sample_with_sensitivities(m.a0, m.a1, t)?;
+        let put = |f: &mut Mat<f64>, r0: usize, c0: usize, a: &[[f64; 2]; 2]| {
+            for i in 0..2 {
+                for j in 0..2 {
+                    f[(r0 + i, c0 + j)] = a[i][j];
+                }
+            }
+        };
+        put(&mut f, iz[k], iz[k], &s.a);
+        let mut bcol = vec![(iz[k], s.b)];
+        for j in 0..2 {
+            if need[k][j] {
+                put(&mut f, ixi[k][j], ixi[k][j], &s.a);
+                put(&mut f, ixi[k][j], iz[k], &s.da[j]);
+                bcol.push((ixi[k][j], s.db[j]));
+            }
+        }
+        // Input u = v (TS1) or (v - s)/T (TS2).
+        for (r, b) in bcol {
+            for i in 0..2 {
+                if ts2 {
+                    g[(r + i, 0)] = b[i] / t;
+                    f[(r + i, is)] = -b[i] / t;
+                } else {
+                    g[(r + i, 0)] = b[i];
+                }
+            }
+        }
+    }
+    if ts2 {
+        g[(is, 0)] = 1.0;
+    }
+    let n = design.n_samples();
+    let q = &g * g.transpose() * (design.u0 / t);
+    let sn = covariance_sum(&f, &q, n);
+    // ψ_p for input l: terms (output vector, state index).
+    let h = usize::from(design.output == OutputKind::Rate);
+    let unit = |j: usize| (0..no).map(|m| if m == j { 1.0 } else { 0.0 }).collect::<Vec<f64>>();
+    let scaled = |x: &[f64], a: f64| x.iter().map(|y| y * a).collect::<Vec<f64>>();
+    let ilas = lay.structure == Structure::Ilas;
+    let terms = |p: usize, l: usize| -> Vec<(Vec<f64>, usize)> {
+        match lay.slots[p] {
+            Slot::A0(k) | Slot::A1(k) => {
+                let j = usize::from(matches!(lay.slots[p], Slot::A1(_)));
+                vec![(scaled(&v[k].c, v[k].b[l]), ixi[k][j] + h)]
+            }
+            Slot::B(k, lb) => {
+                let mut out = Vec::new();
+                if l == lb {
+                    out.push((v[k].c.clone(), iz[k] + h));
+                }
+                if ilas {
+                    out.push((scaled(&unit(lb), v[k].b[l]), iz[k] + h));
+                }
+                out
+            }
+            Slot::C(k, j) => vec![(scaled(&unit(j), v[k].b[l]), iz[k] + h)],
+        }
+    };
+    let rinv = t / design.r0;
+    let mut info = Mat::<f64>::zeros(np, np);
+    for l in 0..ni {
+        let tl: Vec<Vec<(Vec<f64>, usize)>> = (0..np).map(|p| terms(p, l)).collect();
+        for p in 0..np {
+            for qq in p..np {
+                let mut acc = 0.0;
+                for (op, rp) in &tl[p] {
+                    for (oq, rq) in &tl[qq] {
+                        let w: f64 = op.iter().zip(oq).map(|(a, b)| a * b).sum::<f64>() * rinv;
+                        acc += w * sn[(*rp, *rq)];
+                    }
+                }
+                info[(p, qq)] += acc;
+                if qq != p {
+                    info[(qq, p)] += acc;
+                }
+            }
+        }
+    }
+    let (cov, _) = spd_inverse(&info)?;
+    Ok(RecordPrediction {
+        sigma_r: (0..np).map(|p| cov[(p, p)].sqrt()).collect(),
+        information: info,
+        layout: lay,
+    })
+}
+
+/// The result of [`predict_record`].
+#[derive(Debug, Clone)]
+pub struct RecordPrediction {
+    /// The parameters (the layout of `model` with every parameter free).
+    pub layout: Layout,
+    /// $\sqrt{[\mathcal I_N^{-1}]_{pp}}$.
+    pub sigma_r: Vec<f64>,
+    /// $\mathcal I_N$, the expected Fisher information of the record.
+    pub information: Mat<f64>,
+}
+
+/// $\sum_{k=0}^{n-1}P_k$ for $P_0 = 0$, $P_{k+1} = FP_kF^T + Q$ (segment composition by
+/// binary powers; see [`predict_record`]).
+pub fn covariance_sum(f: &Mat<f64>, q: &Mat<f64>, n: usize) -> Mat<f64> {
+    let nx = f.nrows();
+    // A segment of m steps: (Φ_m, P_m, S_m, m).
+    type Segment = (Mat<f64>, Mat<f64>, Mat<f64>, usize);
+    let combine = |a: &Segment, b: &Segment| -> Segment {
+        let (pa, pb) = (&a.0, &b.0);
+        let p = pa * &b.1 * pa.transpose() + &a.1;
+        let s = &a.2 + pa * &b.2 * pa.transpose() + &a.1 * (b.3 as f64);
+        let sym = |m: Mat<f64>| Mat::<f64>::from_fn(nx, nx, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
+        (pa * pb, sym(p), sym(s), a.3 + b.3)
+    };
+    let mut acc: Segment = (Mat::identity(nx, nx), Mat::zeros(nx, nx), Mat::zeros(nx, nx), 0);
+    let mut pow: Segment = (f.clone(), q.clone(), Mat::zeros(nx, nx), 1);
+    let mut m = n;
+    while m > 0 {
+        if m & 1 == 1 {
+            acc = combine(&acc, &pow);
+        }
+        m >>= 1;
+        if m > 0 {
+            pow = combine(&pow, &pow);
+        }
+    }
+    acc.2
+}
+
+/// The predicted spread of the estimates including the record-to-record variation of
+/// the information: $\sigma_p = \sqrt{E_u\big[[\mathcal I(u)^{-1}]_{pp}\big]}$ over test-signal
+/// records $u$ (the law of total variance for an efficient estimator:
+/// $\operatorname{var}\hat\alpha = E[\operatorname{var}(\hat\alpha\mid u)] = E[\mathcal I(u)^{-1}]$).
+///
+/// # Purpose
+/// [`predict_record`] gives $E[\mathcal I(u)]^{-1}$, the Cramér–Rao bound of the expected
+/// information. When a parameter's sensitivity is a narrow-band signal whose correlation
+/// time is a good part of the record (the frequency and damping of a mode with
+/// $1/\zeta\omega$ = 100 s in a 300 s record, and parameters correlated with them), the
+/// information of one record varies by O(1) from record to record and
+/// $E[\mathcal I^{-1}] > E[\mathcal I]^{-1}$ (Jensen). This function estimates the
+/// left side by drawing `records` test signals (seeds `seed0 ..`) and evaluating each
+/// record's Gauss–Newton information at the true parameters — no identification, one pass
+/// of the sensitivity filters per record.
+///
+/// # Result
+/// `sigma`: the root mean square of the records' $\sqrt{[\mathcal I(u)^{-1}]_{pp}}$;
+/// `mean_information`: the mean of $\mathcal I(u)$ (equals [`predict_record`]'s
+/// information to sampling error — checked in `analyses/tests/mle.rs`).
+pub fn information_spread(
+    model: &ModalModel,
+    design: &Design,
+    records: usize,
+    seed0: u64,
+) -> Result<InformationSpread, MleError> {
+    use super::criterion::{DataCriterion, Filter};
+    use super::experiment::simulate;
+    use rayon::prelude::*;
+    design.validate()?;
+    if design.r0 <= 0.0 {
+        return Err(MleError::option("r0", design.r0, "the prediction needs measurement noise R > 0"));
+    }
+    if records < 2 {
+        return Err(MleError::option("records", records as f64, "needs at least 2 records"));
+    }
+    let lay = Layout::new(model, None, None)?;
+    let np = lay.n_params();
+    let n = design.n_samples() as f64;
+    let quiet = Design {
+        r0: 0.0,
+        w0: 0.0,
+        quantization: 0.0,
+        ..design.clone()
+    };
+    let per: Vec<(Vec<f64>, Mat<f64>)> = (0..records as u64)
+        .into_par_iter()
+        .map(|k| -> Result<(Vec<f64>, Mat<f64>), MleError> {
+            let exp = simulate(
+                model,
+                &Design {
+                    seed: seed0 + k,
+                    ..quiet.clone()
+                },
+            )?;
+            let c = DataCriterion::new(
+                lay.clone(),
+                &exp,
+                vec![design.r0 / design.sample_time_s; lay.n_out],
+                Filter::None,
+            )?;
+            let h = c.evaluate_full(&lay.start())?.ev.hessian.expect("requested") * n;
+            let (cov, _) = spd_inverse(&h)?;
+            Ok(((0..np).map(|p| cov[(p, p)]).collect(), h))
+        })
+        .collect::<Result<_, _>>()?;
+    let m = records as f64;
+    let sigma = (0..np)
+        .map(|p| (per.iter().map(|x| x.0[p]).sum::<f64>() / m).sqrt())
+        .collect();
+    let mut mean = Mat::<f64>::zeros(np, np);
+    for (_, h) in &per {
+        mean += h * (1.0 / m);
+    }
+    Ok(InformationSpread {
+        layout: lay,
+        sigma,
+        mean_information: mean,
+        diagonals: per.iter().map(|(_, h)| (0..np).map(|p| h[(p, p)]).collect()).collect(),
+        records,
+    })
+}
+
+/// The result of [`information_spread`].
+#[derive(Debug, Clone)]
+pub struct InformationSpread {
+    /// The parameters (the layout of `model` with every parameter free).
+    pub layout: Layout,
+    /// $\sqrt{E_u[[\mathcal I(u)^{-1}]_{pp}]}$.
+    pub sigma: Vec<f64>,
+    /// $E_u[\mathcal I(u)]$ over the drawn records.
+    pub mean_information: Mat<f64>,
+    /// Each record's diagonal of $\mathcal I(u)$ (records × parameters).
+    pub diagonals: Vec<Vec<f64>>,
+    /// Records drawn.
+    pub records: usize,
+}

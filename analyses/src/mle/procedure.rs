@@ -10,7 +10,9 @@
 //!   moves by more than 0.1 of its standard deviation (at most [`MAX_SWEEPS`]).
 //! * **Add one mode at a time** (Section 6, Fig. 6-3): a one-mode model, then one more
 //!   mode at a time from low to high frequency, estimating only the new mode's
-//!   parameters; $I$ is kept per model order.
+//!   parameters; modes closer than `add_together` (default [`ADD_TOGETHER_FACTOR`])
+//!   times (5-40)'s bound are added together ([`add_groups`]); $I$ is kept per model
+//!   order.
 //!
 //! # Stopping rules
 //! Newton–Raphson stops when every step is below `step_tol` (default $10^{-3}$) of the
@@ -89,6 +91,9 @@ pub struct IdentifyOptions {
     /// Before Step 1, search each identified frequency over [ω/f, fω] (`None`: no search;
     /// see [`DataCriterion::scan_frequency`]).
     pub scan: Option<f64>,
+    /// Add one mode at a time: modes closer than this multiple of (5-40)'s bound are added
+    /// together (0: strictly one at a time; see [`add_groups`]).
+    pub add_together: f64,
 }
 
 impl IdentifyOptions {
@@ -107,6 +112,7 @@ impl IdentifyOptions {
                 accept_at_limit: false,
             },
             scan: None,
+            add_together: ADD_TOGETHER_FACTOR,
         }
     }
 }
@@ -414,19 +420,28 @@ fn run_method(
                 .filter(|id| !order.contains(id))
                 .collect();
             let mut model = current.clone();
-            for (j, &id) in order.iter().enumerate() {
+            let mut added = 0;
+            for group in add_groups(current, &order, opts.add_together) {
+                added += group.len();
                 let mut ids: Vec<u32> = fixed.clone();
-                ids.extend_from_slice(&order[..=j]);
+                ids.extend_from_slice(&order[..added]);
                 let sub = model.with_modes(&ids);
-                let lay = Layout::new(&sub, free, Some(&[id]))?;
+                let lay = Layout::new(&sub, free, Some(&group))?;
                 let (a, v, it) = minimize(lay.clone(), exp, r_d, opts, history, full, true)?;
                 let est = lay.model(&a);
-                let m = est.mode(id).expect("the new mode").clone();
-                if let Some(slot) = model.modes.iter_mut().find(|x| x.id == id) {
-                    *slot = m;
+                for &id in &group {
+                    let m = est.mode(id).expect("the new mode").clone();
+                    if let Some(slot) = model.modes.iter_mut().find(|x| x.id == id) {
+                        *slot = m;
+                    }
                 }
+                let names = group.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", ");
                 stages.push(Stage {
-                    label: format!("order {}: mode {id} added", j + 1),
+                    label: if group.len() == 1 {
+                        format!("order {added}: mode {names} added")
+                    } else {
+                        format!("order {added}: modes {names} added together")
+                    },
                     model_modes: ids.len(),
                     value: v,
                     nr_iterations: it,
@@ -435,6 +450,39 @@ fn run_method(
             Ok(model)
         }
     }
+}
+
+/// The default of [`IdentifyOptions::add_together`]: modes are added together when
+/// $|\Delta\omega|/\omega < 10\cdot2\zeta$ (for the advanced concept's 0.5 % damping: closer
+/// than 10 %).
+pub const ADD_TOGETHER_FACTOR: f64 = 10.0;
+
+/// The groups of add one mode at a time, in frequency order: a mode joins the previous
+/// group when (5-40), $2\zeta \ll |\Delta\omega|/\omega$, holds by less than `factor`
+/// (the report, Section 6: "in some cases it is expected that maybe two or three modes
+/// would have to be added at one time"); rigid-body modes form one group (they share the
+/// root $s = 0$). `factor` = 0 adds strictly one mode at a time (rigid-body modes still
+/// together).
+pub fn add_groups(model: &ModalModel, order: &[u32], factor: f64) -> Vec<Vec<u32>> {
+    let mut groups: Vec<Vec<u32>> = Vec::new();
+    let mut prev: Option<&crate::model::Mode> = None;
+    for &id in order {
+        let Some(m) = model.mode(id) else { continue };
+        let join = prev.is_some_and(|p| {
+            if p.omega_rad_per_s == 0.0 {
+                m.omega_rad_per_s == 0.0
+            } else {
+                (m.omega_rad_per_s - p.omega_rad_per_s).abs() / p.omega_rad_per_s
+                    < factor * 2.0 * m.zeta.max(p.zeta)
+            }
+        });
+        match groups.last_mut() {
+            Some(g) if join => g.push(id),
+            _ => groups.push(vec![id]),
+        }
+        prev = Some(m);
+    }
+    groups
 }
 
 /// Normalised autocorrelation of the residuals per output.
@@ -489,6 +537,9 @@ pub struct ParamStats {
     pub se_mean: f64,
     /// Median of the runs' own σ.
     pub median_sigma: f64,
+    /// Root mean square of the runs' own σ: $\sqrt{E[(N\nabla^2I)^{-1}_{pp}]}$, the spread the
+    /// runs' own information predicts (law of total variance).
+    pub rms_sigma: f64,
 }
 
 /// The result of [`monte_carlo`].
@@ -560,6 +611,7 @@ pub fn monte_carlo(
                 std,
                 se_mean: std / m.sqrt(),
                 median_sigma: s.get(s.len() / 2).copied().unwrap_or(f64::NAN),
+                rms_sigma: (s.iter().map(|x| x * x).sum::<f64>() / s.len().max(1) as f64).sqrt(),
             }
         })
         .collect();
@@ -574,9 +626,46 @@ pub fn monte_carlo(
 /// The truth's value of each of the layout's parameters (same mode id; the eliminated
 /// element scaled as the layout's: the truth's b, c rescaled so that its eliminated element
 /// equals the start's).
+///
+/// Two or more rigid-body modes (non-ILAS) are compared after the mixing that brings the
+/// truth's held block to the start's: $B' = B_*M$, $C' = C_*M^{-T}$ with
+/// $M = (B_{*,L})^{-1}B_{0,L}$ (see [`super::layout::RigidHold`]); ILAS rigid-body groups
+/// are compared as given (the truth should share the start's held triangle).
 pub fn truth_values(truth: &ModalModel, lay: &Layout) -> Vec<Option<f64>> {
     use super::layout::Slot;
     use crate::ident::{ParamKind, Structure};
+    // The mixed truth of a non-ILAS rigid-body group: (mode index → (b', c')).
+    let mixed: Vec<(usize, Vec<f64>, Vec<f64>)> = lay
+        .rigid
+        .as_ref()
+        .filter(|_| lay.structure == Structure::NonIlas)
+        .and_then(|h| {
+            let r = h.modes.len();
+            let tm: Vec<&crate::model::Mode> = h
+                .modes
+                .iter()
+                .map(|&k| truth.mode(lay.base[k].id))
+                .collect::<Option<Vec<_>>>()?;
+            let bl = Mat::<f64>::from_fn(r, r, |j, i| tm[i].b[h.rows[j]]);
+            let b0 = Mat::<f64>::from_fn(r, r, |j, i| lay.base[h.modes[i]].b[h.rows[j]]);
+            let lu = bl.partial_piv_lu();
+            let m = faer::linalg::solvers::Solve::solve(&lu, &b0);
+            let minv_t = faer::linalg::solvers::DenseSolveCore::inverse(&m.partial_piv_lu()).transpose().to_owned();
+            Some(
+                h.modes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &k)| {
+                        let b = (0..lay.n_in).map(|l| (0..r).map(|q| tm[q].b[l] * m[(q, i)]).sum()).collect();
+                        let c = (0..lay.n_out)
+                            .map(|j| (0..r).map(|q| tm[q].c[j] * minv_t[(q, i)]).sum())
+                            .collect();
+                        (k, b, c)
+                    })
+                    .collect(),
+            )
+        })
+        .unwrap_or_default();
     lay.slots
         .iter()
         .zip(&lay.ids)
@@ -585,6 +674,13 @@ pub fn truth_values(truth: &ModalModel, lay: &Layout) -> Vec<Option<f64>> {
             let k = match *s {
                 Slot::A0(k) | Slot::A1(k) | Slot::B(k, _) | Slot::C(k, _) => k,
             };
+            if let Some((_, b, c)) = mixed.iter().find(|x| x.0 == k) {
+                return match *s {
+                    Slot::B(_, l) => Some(b[l]),
+                    Slot::C(_, j) => Some(c[j]),
+                    _ => None,
+                };
+            }
             let start = &lay.base[k];
             // Scale of the eliminated element (non-ILAS): b·γ, c/γ keep cbᵀ.
             let gamma = if lay.structure == Structure::NonIlas {

@@ -549,21 +549,35 @@ pub struct Comparison {
     pub bias_in_se: f64,
     /// empirical / predicted.
     pub ratio: f64,
-    /// The median of the runs' own $\sqrt{[N\nabla^2I]^{-1}_{pp}}$: the Fisher information of
-    /// the sampled experiment itself (TS2 shaping, sampling and rate sensors exact).
+    /// The root mean square of the runs' own $\sqrt{[N\nabla^2I]^{-1}_{pp}}$ (at their
+    /// estimates): the spread the records' own information predicts.
     pub fisher_sigma: f64,
     /// empirical / fisher_sigma.
     pub ratio_fisher: f64,
+    /// Predicted 1σ by the finite-record analysis from rest
+    /// ([`crate::mle::predict::predict_record`]: sampling, TS2 shaping, rigid-body modes and
+    /// the start-up transient exact).
+    pub record_sigma: f64,
+    /// empirical / record_sigma.
+    pub ratio_record: f64,
+    /// Predicted 1σ with the record-to-record variation of the information
+    /// ([`crate::mle::predict::information_spread`], test signals drawn apart from the
+    /// Monte Carlo's).
+    pub spread_sigma: f64,
+    /// empirical / spread_sigma.
+    pub ratio_spread: f64,
     /// Whether the parameter is in the acceptance set (predicted relative error < 10 %).
     pub checked: bool,
 }
 
-/// Compares a Monte Carlo with predicted standard deviations (same order as `mc.stats`).
-pub fn compare(mc: &MonteCarlo, predicted: &[f64]) -> Vec<Comparison> {
+/// Compares a Monte Carlo with predicted standard deviations (both slices in the order of
+/// `mc.stats`): `predicted` decides which parameters are checked, `record` is the
+/// finite-record prediction, `spread` the one with the record-to-record variation.
+pub fn compare(mc: &MonteCarlo, predicted: &[f64], record: &[f64], spread: &[f64]) -> Vec<Comparison> {
     mc.stats
         .iter()
-        .zip(predicted)
-        .map(|(s, &p)| {
+        .zip(predicted.iter().zip(record).zip(spread))
+        .map(|(s, ((&p, &pr), &ps))| {
             let truth = s.truth.unwrap_or(f64::NAN);
             let rel = p / truth.abs();
             Comparison {
@@ -575,12 +589,34 @@ pub fn compare(mc: &MonteCarlo, predicted: &[f64]) -> Vec<Comparison> {
                 empirical_bias: s.mean - truth,
                 bias_in_se: (s.mean - truth) / s.se_mean,
                 ratio: s.std / p,
-                fisher_sigma: s.median_sigma,
-                ratio_fisher: s.std / s.median_sigma,
+                fisher_sigma: s.rms_sigma,
+                ratio_fisher: s.std / s.rms_sigma,
+                record_sigma: pr,
+                ratio_record: s.std / pr,
+                spread_sigma: ps,
+                ratio_spread: s.std / ps,
                 checked: rel < 0.1,
             }
         })
         .collect()
+}
+
+/// The prediction a Monte Carlo is checked against first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Primary {
+    /// The report's exact analysis ([`crate::ident::exact`], stationary, continuous).
+    Exact,
+    /// The finite-record analysis ([`crate::mle::predict::predict_record`]).
+    Record,
+}
+
+impl Primary {
+    fn name(self) -> &'static str {
+        match self {
+            Primary::Exact => "exact analysis",
+            Primary::Record => "finite-record analysis",
+        }
+    }
 }
 
 /// The Monte-Carlo chart: empirical/predicted standard deviation per parameter against
@@ -589,25 +625,36 @@ pub fn compare(mc: &MonteCarlo, predicted: &[f64]) -> Vec<Comparison> {
 pub fn monte_carlo_study(
     caption: &str,
     about_md: String,
+    primary: Primary,
     cmp: &[Comparison],
     n_runs: usize,
     record: Value,
 ) -> FigureStudy<Value> {
     let band = 1.96 / (2.0 * (n_runs as f64 - 1.0)).sqrt();
-    let pts = |checked: bool, fisher: bool| -> Vec<PlanePoint> {
+    // Which ratio: 0 the primary prediction, 1 the runs' own Fisher, 2 the finite record.
+    let pts = |checked: bool, which: u8| -> Vec<PlanePoint> {
         cmp.iter()
             .filter(|c| c.checked == checked && c.ratio.is_finite() && c.predicted_relative > 0.0)
             .map(|c| PlanePoint {
                 x: c.predicted_relative.log10(),
-                y: if fisher { c.ratio_fisher } else { c.ratio },
+                y: match which {
+                    0 => c.ratio,
+                    1 => c.ratio_fisher,
+                    2 => c.ratio_record,
+                    _ => c.ratio_spread,
+                },
                 hover: format!(
-                    "{}: predicted σ = {} ({} %), experiment's Fisher σ = {}, empirical std = {}, ratios {} and {}, bias {} SE",
+                    "{}: empirical std = {}; predicted σ = {} ({} %, ratio {}), finite record {} (ratio {}), with record-to-record variation {} (ratio {}), runs' own {} (ratio {}); bias {} SE",
                     c.parameter,
+                    short(c.empirical_std, 4),
                     short(c.predicted_sigma, 4),
                     short(100.0 * c.predicted_relative, 3),
-                    short(c.fisher_sigma, 4),
-                    short(c.empirical_std, 4),
                     short(c.ratio, 3),
+                    short(c.record_sigma, 4),
+                    short(c.ratio_record, 3),
+                    short(c.spread_sigma, 4),
+                    short(c.ratio_spread, 3),
+                    short(c.fisher_sigma, 4),
                     short(c.ratio_fisher, 3),
                     short(c.bias_in_se, 2)
                 ),
@@ -635,7 +682,7 @@ pub fn monte_carlo_study(
     use crate::plot::Dash;
     let ymax = cmp
         .iter()
-        .flat_map(|c| [c.ratio, c.ratio_fisher])
+        .flat_map(|c| [c.ratio, c.ratio_record, c.ratio_spread])
         .filter(|r| r.is_finite())
         .fold(1.5, f64::max)
         * 1.1;
@@ -673,29 +720,41 @@ pub fn monte_carlo_study(
                 hover: vec!["predicted relative error 10 %".into(); 2],
             },
         ],
-        sets: vec![
-            PointSet {
-                name: "vs exact analysis, predicted error < 10 %".into(),
-                csv: "checked".into(),
-                glyph: Glyph::Dot,
-                tone: Tone::Series(0),
-                points: pts(true, false),
-            },
-            PointSet {
-                name: "vs the experiment's Fisher information, < 10 %".into(),
-                csv: "checked_fisher".into(),
+        sets: {
+            let mut sets = vec![
+                PointSet {
+                    name: format!("vs {}, predicted error < 10 %", primary.name()),
+                    csv: "checked".into(),
+                    glyph: Glyph::Dot,
+                    tone: Tone::Series(0),
+                    points: pts(true, 0),
+                },
+            ];
+            if primary == Primary::Exact {
+                sets.push(PointSet {
+                    name: "vs the finite-record analysis, < 10 %".into(),
+                    csv: "checked_record".into(),
+                    glyph: Glyph::Dot,
+                    tone: Tone::Series(2),
+                    points: pts(true, 2),
+                });
+            }
+            sets.push(PointSet {
+                name: "vs record-to-record information, < 10 %".into(),
+                csv: "checked_spread".into(),
                 glyph: Glyph::Cross,
                 tone: Tone::Series(1),
-                points: pts(true, true),
-            },
-            PointSet {
-                name: "vs exact analysis, predicted error ≥ 10 %".into(),
+                points: pts(true, 3),
+            });
+            sets.push(PointSet {
+                name: format!("vs {}, predicted error ≥ 10 %", primary.name()),
                 csv: "unchecked".into(),
                 glyph: Glyph::Ring,
                 tone: Tone::Muted,
-                points: pts(false, false),
-            },
-        ],
+                points: pts(false, 0),
+            });
+            sets
+        },
         marks: Vec::new(),
         animation: None,
     };
@@ -783,6 +842,7 @@ use crate::likelihood::expected::KalmanLikelihood;
 use crate::likelihood::sweep::refine;
 use crate::mle::MleError;
 use crate::mle::criterion::Filter;
+use crate::mle::predict::{information_spread, predict_record};
 use crate::mle::procedure::{IdentifyOptions, Method, identify, monte_carlo};
 use crate::section3::TestSignal;
 
@@ -832,6 +892,63 @@ pub fn predicted_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo) ->
         .collect())
 }
 
+/// The finite-record prediction ([`predict_record`]) of each parameter of `mc`.
+pub fn record_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo) -> Result<Vec<f64>, MleError> {
+    let pr = predict_record(truth, design)?;
+    Ok(mc
+        .stats
+        .iter()
+        .map(|s| {
+            pr.layout
+                .ids
+                .iter()
+                .position(|i| *i == s.id)
+                .map_or(f64::NAN, |p| pr.sigma_r[p])
+        })
+        .collect())
+}
+
+/// Test signals drawn for [`information_spread`] (its seeds start at the Monte Carlo's
+/// first seed + [`SPREAD_SEED_OFFSET`], apart from the Monte Carlo's own records).
+pub const SPREAD_RECORDS: usize = 50;
+/// See [`SPREAD_RECORDS`].
+pub const SPREAD_SEED_OFFSET: u64 = 1_000_000;
+
+/// The record-to-record prediction ([`information_spread`]) of each parameter of `mc`.
+pub fn spread_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo, seed0: u64) -> Result<Vec<f64>, MleError> {
+    let sp = information_spread(truth, design, SPREAD_RECORDS, seed0 + SPREAD_SEED_OFFSET)?;
+    Ok(mc
+        .stats
+        .iter()
+        .map(|s| {
+            sp.layout
+                .ids
+                .iter()
+                .position(|i| *i == s.id)
+                .map_or(f64::NAN, |p| sp.sigma[p])
+        })
+        .collect())
+}
+
+/// Of the checked parameters: how many have `ratio` within [0.8, 1.25], and the others
+/// as "parameter (ratio)".
+fn tally(cmp: &[Comparison], ratio: impl Fn(&Comparison) -> f64) -> (usize, Vec<String>) {
+    let checked = cmp.iter().filter(|c| c.checked);
+    let (inside, outside): (Vec<&Comparison>, Vec<&Comparison>) =
+        checked.partition(|c| (0.8..=1.25).contains(&ratio(c)));
+    (
+        inside.len(),
+        outside
+            .iter()
+            .map(|c| format!("{} ({})", c.parameter, short(ratio(c), 3)))
+            .collect(),
+    )
+}
+
+fn listed(v: &[String]) -> String {
+    if v.is_empty() { "none".into() } else { v.join(", ") }
+}
+
 /// `ident-monte-carlo`: `seeds` experiments on the first 10 advanced modes (TS2, rate,
 /// 300 s), each identified from the truth's values; empirical vs predicted accuracy.
 pub fn monte_carlo_advanced(
@@ -848,54 +965,172 @@ pub fn monte_carlo_advanced(
     };
     let mc = monte_carlo(&truth, &design, &truth, &opts, seeds, seed0, progress)?;
     let pred = predicted_sigmas(&truth, &design, &mc)?;
-    let cmp = compare(&mc, &pred);
-    let checked: Vec<&Comparison> = cmp.iter().filter(|c| c.checked).collect();
-    let inside = checked.iter().filter(|c| (0.8..=1.25).contains(&c.ratio)).count();
-    let exceptions: Vec<String> = checked
-        .iter()
-        .filter(|c| !(0.8..=1.25).contains(&c.ratio))
-        .map(|c| format!("{} ({})", c.parameter, short(c.ratio, 3)))
-        .collect();
-    let inside_fisher = checked
-        .iter()
-        .filter(|c| (0.8..=1.25).contains(&c.ratio_fisher))
-        .count();
-    let exceptions_fisher: Vec<String> = checked
-        .iter()
-        .filter(|c| !(0.8..=1.25).contains(&c.ratio_fisher))
-        .map(|c| format!("{} ({})", c.parameter, short(c.ratio_fisher, 3)))
-        .collect();
+    let rec = record_sigmas(&truth, &design, &mc)?;
+    let spread = spread_sigmas(&truth, &design, &mc, seed0)?;
+    let cmp = compare(&mc, &pred, &rec, &spread);
+    let n_checked = cmp.iter().filter(|c| c.checked).count();
+    let (inside, exceptions) = tally(&cmp, |c| c.ratio);
+    let (inside_fisher, exceptions_fisher) = tally(&cmp, |c| c.ratio_fisher);
+    let (inside_record, exceptions_record) = tally(&cmp, |c| c.ratio_record);
+    let (inside_spread, exceptions_spread) = tally(&cmp, |c| c.ratio_spread);
     let about = format!(
-        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²); the experiment's own Fisher information (the median of the runs' (N H)⁻¹, H the Gauss–Newton Hessian of I; TS2 shaping, sampling and rate sensors exact) predicts {} of {} within [0.8, 1.25]; outside: {}. The frequencies of the close pair 9/10 (1.99 and 2.09 rad/s, 5 % apart) are where the mode-by-mode substitution errs most. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
+        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {n_checked} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²) and assumes a stationary record. Extended to the sampled finite record from rest (the expected Fisher information of the {} s experiment: TS2 shaping, sampling, rate sensors, every mode pair and the start-up transient exact) it predicts {} of {n_checked}; outside: {}. What remains is the record-to-record variation of the information: modes 9 and 10 have 1/ζω = 100 s, a third of the record, so one record's information about their frequency varies by a factor 0.6–2.5 in σ, and the spread is E[𝓘⁻¹] > E[𝓘]⁻¹. Drawing {SPREAD_RECORDS} other test signals and averaging each record's 𝓘⁻¹ at the truth (no identification) predicts {} of {n_checked}; outside: {}. The runs' own (N H)⁻¹ at their estimates (root mean square): {} of {n_checked}; outside: {}. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
         design.duration_s,
         mc.converged,
         mc.ids.len(),
         inside,
-        checked.len(),
-        if exceptions.is_empty() {
-            "none".into()
-        } else {
-            exceptions.join(", ")
-        },
+        listed(&exceptions),
+        design.duration_s,
+        inside_record,
+        listed(&exceptions_record),
+        inside_spread,
+        listed(&exceptions_spread),
         inside_fisher,
-        checked.len(),
-        if exceptions_fisher.is_empty() {
-            "none".into()
-        } else {
-            exceptions_fisher.join(", ")
-        },
+        listed(&exceptions_fisher),
         mc.converged,
     );
     let record = json!({
         "truth": truth.modes.iter().map(|m| m.id).collect::<Vec<_>>(), "design": design, "seeds": seeds, "first_seed": seed0,
-        "converged": mc.converged, "checked": checked.len(), "inside_0_8_1_25": inside, "exceptions": exceptions,
+        "converged": mc.converged, "checked": n_checked, "inside_0_8_1_25": inside, "exceptions": exceptions,
+        "inside_0_8_1_25_record": inside_record, "exceptions_record": exceptions_record,
+        "inside_0_8_1_25_spread": inside_spread, "exceptions_spread": exceptions_spread,
+        "spread_records": SPREAD_RECORDS, "spread_first_seed": seed0 + SPREAD_SEED_OFFSET,
         "inside_0_8_1_25_fisher": inside_fisher, "exceptions_fisher": exceptions_fisher,
-        "comparison": cmp, "failed_runs": mc.runs.iter().filter_map(|r| r.estimate.as_ref().err().map(|e| json!({"seed": r.seed, "error": e}))).collect::<Vec<_>>(),
+        "comparison": cmp, "failed_runs": failed_runs(&mc),
     });
     Ok((
         monte_carlo_study(
             "Identification Monte Carlo: empirical vs predicted accuracy, advanced concept (10 modes, TS2, rate)",
             about,
+            Primary::Exact,
+            &cmp,
+            mc.converged,
+            record,
+        ),
+        cmp,
+    ))
+}
+
+fn failed_runs(mc: &MonteCarlo) -> Vec<Value> {
+    mc.runs
+        .iter()
+        .filter_map(|r| r.estimate.as_ref().err().map(|e| json!({"seed": r.seed, "error": e})))
+        .collect()
+}
+
+/// Inertia of the synthetic rigid-body rotations of [`advanced_with_rigid`] (kg·m²).
+pub const RIGID_INERTIA_KG_M2: f64 = 4.0e6;
+/// Distance of node 11 from the centre of mass along z in [`advanced_with_rigid`] (m).
+pub const RIGID_ARM_M: f64 = 10.0;
+
+/// The first 10 advanced modes with two rigid-body rotations added (ids 1 and 2, about x
+/// and y). The report's 84-mode model has six rigid-body modes of which two are
+/// controllable by the node-44 torques and observable at node 11 (Section 6, "Elimination
+/// of Uncontrollable or Unobservable Rigid-Body Modes"); their coefficients are not
+/// public, so these are synthetic, on the flexible modes' scale: mass-normalised
+/// rotations with inertia [`RIGID_INERTIA_KG_M2`] about x and y ($b = e_a/\sqrt I$) and
+/// node 11 at [`RIGID_ARM_M`] from the centre of mass on the z axis ($c = (e_a\times r)/\sqrt I$,
+/// $r = (0, 0, -h)$; the z rotation is then unobservable, as the report says of one
+/// rotation).
+pub fn advanced_with_rigid(advanced: &ModalModel) -> ModalModel {
+    let mut m = advanced_first(advanced, 10, OutputKind::Rate);
+    let s = 1.0 / RIGID_INERTIA_KG_M2.sqrt();
+    let h = RIGID_ARM_M;
+    for (id, b, c, label) in [
+        (1, [s, 0.0, 0.0], [0.0, h * s, 0.0], "rigid-body rotation about x (synthetic)"),
+        (2, [0.0, s, 0.0], [-h * s, 0.0, 0.0], "rigid-body rotation about y (synthetic)"),
+    ] {
+        let mut mode = m.modes[0].clone();
+        mode.id = id;
+        mode.omega_rad_per_s = 0.0;
+        mode.zeta = 0.0;
+        mode.b = b.to_vec();
+        mode.c = c.to_vec();
+        mode.label = Some(label.into());
+        mode.isolator = false;
+        mode.source = None;
+        mode.note = Some(format!(
+            "synthetic: I = {RIGID_INERTIA_KG_M2:e} kg·m², node 11 at {h} m from the centre of mass"
+        ));
+        mode.printed_b_mag = None;
+        mode.printed_c_mag = None;
+        m.modes.insert(0, mode);
+    }
+    m
+}
+
+/// `ident-monte-carlo-rigid`: the design of [`monte_carlo_advanced`] on
+/// [`advanced_with_rigid`] (12 modes, two of them rigid-body), identified with the
+/// rigid-body b and c free and their ω = ζ = 0 held; checked against the finite-record
+/// analysis (the stationary exact analysis does not exist for rigid-body modes).
+pub fn monte_carlo_rigid(
+    advanced: &ModalModel,
+    seeds: usize,
+    seed0: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
+    let truth = advanced_with_rigid(advanced);
+    let design = advanced_design();
+    let opts = IdentifyOptions {
+        r0: Some(design.r0),
+        ..IdentifyOptions::output_error()
+    };
+    let mc = monte_carlo(&truth, &design, &truth, &opts, seeds, seed0, progress)?;
+    let rec = record_sigmas(&truth, &design, &mc)?;
+    let spread = spread_sigmas(&truth, &design, &mc, seed0)?;
+    let cmp = compare(&mc, &rec, &rec, &spread);
+    let n_checked = cmp.iter().filter(|c| c.checked).count();
+    let rigid: Vec<&Comparison> = cmp
+        .iter()
+        .zip(&mc.stats)
+        .filter(|(_, s)| s.id.mode <= 2)
+        .map(|(c, _)| c)
+        .collect();
+    let (inside, exceptions) = tally(&cmp, |c| c.ratio);
+    let (inside_fisher, exceptions_fisher) = tally(&cmp, |c| c.ratio_fisher);
+    let (inside_spread, exceptions_spread) = tally(&cmp, |c| c.ratio_spread);
+    let rigid_text: Vec<String> = rigid
+        .iter()
+        .map(|c| {
+            format!(
+                "{} {} / {}",
+                c.parameter,
+                short(c.ratio, 3),
+                short(c.ratio_spread, 3)
+            )
+        })
+        .collect();
+    let about = format!(
+        "Monte-Carlo check of the exact identifiability analysis extended to rigid-body modes (ACOSS-16 Recommendations: \"the capability to identify rigid-body modes … should be added to the exact identifiability analysis software\"). Truth and identification model: the first 10 advanced modes and two synthetic rigid-body rotations (modes 1 and 2, about x and y; I = {} kg·m², node 11 at {} m from the centre of mass; the report's values are not public), Test Signal 2, rate measurements, {} s, {} seeded experiments, each identified by output-error MLE with the rigid-body b and c free and their ω = ζ = 0 held ({} parameters). The two rigid bodies share the root s = 0, so only Σ c bᵀ is identifiable: the 2×2 block of their b at the pivot inputs is held (8 of their 12 coefficients free). The stationary exact analysis has no answer here (a rigid body's residual covariance grows without bound, Section 5); the prediction is the expected Fisher information of the sampled finite record from rest. {} of {n_checked} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of it; outside: {}. With the record-to-record variation of the information ({SPREAD_RECORDS} other test signals, each record's 𝓘⁻¹ at the truth averaged): {} of {n_checked}; outside: {}. Rigid-body coefficients, empirical over the finite-record / record-to-record prediction: {}. Against the runs' own (N H)⁻¹: {} of {n_checked}; outside: {}. Under TS2 a rigid body's rate is the white test sample itself, so its information grows like T; with position sensors or TS1 it grows like T² … T⁴ (checked in analyses/tests/mle.rs). Dotted lines: the 95 % sampling band of a standard deviation from {} runs.",
+        short(RIGID_INERTIA_KG_M2, 3),
+        RIGID_ARM_M,
+        design.duration_s,
+        mc.converged,
+        mc.ids.len(),
+        inside,
+        listed(&exceptions),
+        inside_spread,
+        listed(&exceptions_spread),
+        listed(&rigid_text),
+        inside_fisher,
+        listed(&exceptions_fisher),
+        mc.converged,
+    );
+    let record = json!({
+        "truth": truth.modes.iter().map(|m| json!({"id": m.id, "omega_rad_per_s": m.omega_rad_per_s, "zeta": m.zeta, "b": m.b, "c": m.c})).collect::<Vec<_>>(),
+        "rigid_inertia_kg_m2": RIGID_INERTIA_KG_M2, "rigid_arm_m": RIGID_ARM_M,
+        "design": design, "seeds": seeds, "first_seed": seed0,
+        "converged": mc.converged, "checked": n_checked, "inside_0_8_1_25": inside, "exceptions": exceptions,
+        "inside_0_8_1_25_spread": inside_spread, "exceptions_spread": exceptions_spread,
+        "spread_records": SPREAD_RECORDS, "spread_first_seed": seed0 + SPREAD_SEED_OFFSET,
+        "inside_0_8_1_25_fisher": inside_fisher, "exceptions_fisher": exceptions_fisher,
+        "comparison": cmp, "failed_runs": failed_runs(&mc),
+    });
+    Ok((
+        monte_carlo_study(
+            "Identification Monte Carlo with rigid-body modes: empirical vs finite-record prediction (12 modes, TS2, rate)",
+            about,
+            Primary::Record,
             &cmp,
             mc.converged,
             record,
@@ -1029,15 +1264,27 @@ pub fn monte_carlo_roll(
     ))
 }
 
+/// What [`add_one_mode`] compares.
+#[derive(Debug, Clone)]
+pub struct AddOneModeCheck {
+    /// Add one mode at a time (close modes together).
+    pub add: Identification,
+    /// All modes at once.
+    pub all: Identification,
+    /// |add − all| / σ_all per parameter.
+    pub diffs: Vec<f64>,
+    /// The same, strictly one mode at a time.
+    pub strict_diffs: Vec<f64>,
+}
+
 /// `ident-add-one-mode` (ACOSS-16 Fig. 6-3): modes added one at a time from low to high
-/// frequency up to 10, I per model order, on a record of the first 10 advanced modes
-/// (Test Signal 1, position sensors — Table 6-4's inputs — 300 s, seed 1), the estimates
-/// compared with all 10 modes at once. (With TS2 and rate sensors the higher modes
+/// frequency up to 10 (close modes together, [`crate::mle::procedure::add_groups`]), I per
+/// model order, on a record of the first 10 advanced modes (Test Signal 1, position
+/// sensors — Table 6-4's inputs — 300 s, seed 1), the estimates compared with all 10 modes
+/// at once, and strictly one at a time for comparison. (With TS2 and rate sensors the higher modes
 /// dominate the record and a mode estimated before them absorbs their response: the
 /// procedure then ends at I = 1357 against −34 for all at once.)
-pub fn add_one_mode(
-    advanced: &ModalModel,
-) -> Result<(FigureStudy<Value>, Identification, Identification, Vec<f64>), MleError> {
+pub fn add_one_mode(advanced: &ModalModel) -> Result<(FigureStudy<Value>, AddOneModeCheck), MleError> {
     let design = Design::report(TestSignal::Ts1, OutputKind::Position);
     let start = advanced_first(advanced, 10, OutputKind::Position);
     let base = IdentifyOptions {
@@ -1051,11 +1298,32 @@ pub fn add_one_mode(
     let exp10 = crate::mle::experiment::simulate(&start, &design)?;
     let add = identify(&exp10, &start, &add_opts)?;
     let all = identify(&exp10, &start, &base)?;
-    let diffs: Vec<f64> = (0..add.estimate.len())
-        .map(|p| (add.estimate[p] - all.estimate[p]).abs() / all.sigma[p])
-        .collect();
+    let strict = identify(
+        &exp10,
+        &start,
+        &IdentifyOptions {
+            add_together: 0.0,
+            ..add_opts.clone()
+        },
+    )?;
+    let diff_of = |x: &Identification| -> Vec<f64> {
+        (0..x.estimate.len())
+            .map(|p| (x.estimate[p] - all.estimate[p]).abs() / all.sigma[p])
+            .collect()
+    };
+    let diffs = diff_of(&add);
+    let strict_diffs = diff_of(&strict);
     let worst = diffs.iter().cloned().fold(0.0, f64::max);
     let within = diffs.iter().filter(|d| **d <= 1.0).count();
+    let strict_worst = strict_diffs.iter().cloned().fold(0.0, f64::max);
+    let strict_within = strict_diffs.iter().filter(|d| **d <= 1.0).count();
+    let mut strict_modes: Vec<u32> = strict_diffs
+        .iter()
+        .zip(&strict.ids)
+        .filter(|(d, _)| **d > 1.0)
+        .map(|(_, id)| id.mode)
+        .collect();
+    strict_modes.dedup();
     let settings = json!({"filter": "no filter (output error)", "method": "add-one-mode", "design": design});
     let mut st = identification_study(
         &add,
@@ -1067,10 +1335,11 @@ pub fn add_one_mode(
     );
     st.caption = "Add one mode at a time: I per identification-model order (Fig. 6-3)".into();
     st.about_md = format!(
-        "ACOSS-16 Section 6, \"Add One Mode at a Time\" and Fig. 6-3: Test Signal 1, position sensors, Table 3-2 intensities, no process noise, 300 s, seed 1; the first 10 modes of the advanced concept added one at a time from low to high frequency, only the new mode's parameters estimated at each step (started at the truth's values). I per order: {} (the report's curve levels off because its isolator modes are missing; here the record has exactly the 10 modes, so I falls to the noise level at order 10). Against all 10 modes at once from the same record: {} of {} parameters agree within one standard deviation of the all-at-once estimate, the largest difference is {} σ (I {} against {}); the differences sit in modes 9, 10 (1.99 and 2.09 rad/s, 5 % apart: mode 9 is estimated while its neighbour is still missing) and 14 — the report's \"in some cases … two or three modes would have to be added at one time\". {}",
+        "ACOSS-16 Section 6, \"Add One Mode at a Time\" and Fig. 6-3: Test Signal 1, position sensors, Table 3-2 intensities, no process noise, 300 s, seed 1; the first 10 modes of the advanced concept added from low to high frequency, only the new modes' parameters estimated at each step (started at the truth's values). Modes closer than 10 times the bound of (5-40), |Δω|/ω < 10·2ζ (here 10 %), are added together — the report's \"in some cases it is expected that maybe two or three modes would have to be added at one time\": {}. I per order: {} (the report's curve levels off because its isolator modes are missing; here the record has exactly the 10 modes, so I falls to the noise level at order 10). Against all 10 modes at once from the same record: {} of {} parameters agree within one standard deviation of the all-at-once estimate, the largest difference is {} σ (I {} against {}). Strictly one mode at a time (`--add-together 0`): {} of {} within one σ, the largest difference {} σ, in modes {} (mode 9 is estimated while its neighbour 5 % away is still missing). {}",
+        add.stages.iter().map(|s| s.label.clone()).collect::<Vec<_>>().join("; "),
         add.stages
             .iter()
-            .map(|s| short(s.value, 7))
+            .map(|s| format!("{} at order {}", short(s.value, 7), s.model_modes))
             .collect::<Vec<_>>()
             .join(", "),
         within,
@@ -1078,9 +1347,24 @@ pub fn add_one_mode(
         short(worst, 3),
         short(add.value, 8),
         short(all.value, 8),
+        strict_within,
+        strict_diffs.len(),
+        short(strict_worst, 3),
+        listed(&strict_modes.iter().map(|m| m.to_string()).collect::<Vec<_>>()),
         st.about_md
     );
     st.record["ten_mode_truth"] = json!({"add_one_mode_value": add.value, "all_at_once_value": all.value,
-        "difference_in_sigma": diffs, "within_one_sigma": within, "stages": add.stages});
-    Ok((st, add, all, diffs))
+        "difference_in_sigma": diffs, "within_one_sigma": within, "stages": add.stages,
+        "add_together": add_opts.add_together,
+        "strictly_one_at_a_time": {"difference_in_sigma": strict_diffs, "within_one_sigma": strict_within,
+            "value": strict.value, "stages": strict.stages}});
+    Ok((
+        st,
+        AddOneModeCheck {
+            add,
+            all,
+            diffs,
+            strict_diffs,
+        },
+    ))
 }

@@ -14,6 +14,8 @@ pub enum RecordsPreset {
     MonteCarloAdvanced,
     /// The roll-axis Monte Carlo against the expected-likelihood minima.
     MonteCarloRoll,
+    /// The 12-mode Monte Carlo with two rigid-body modes against the finite-record analysis.
+    MonteCarloRigid,
     /// Add one mode at a time (Fig. 6-3).
     AddOneMode,
 }
@@ -35,8 +37,14 @@ pub fn entries() -> Vec<Entry> {
         e(
             "ident-monte-carlo",
             "ACOSS-16 Recommendations (identification simulation) checking Table 6-4's exact analysis (new)",
-            "new: 50 seeded TS2/rate experiments (300 s) on the first 10 advanced modes, each identified by output-error MLE; the empirical spread of 45 of 55 parameters (predicted error < 10 %) is within [0.8, 1.25] of the exact analysis (the frequencies of the close pair 9/10 are 2.3× it) and 53 of 55 within it of the experiment's own Fisher information",
+            "new: 50 seeded TS2/rate experiments (300 s) on the first 10 advanced modes, each identified by output-error MLE; of 55 parameters (predicted error < 10 %) the empirical spread is within [0.8, 1.25] of the exact analysis for 45 (the frequencies of the close pair 9/10 are 2.3× it), of its extension to the finite record for 47, and with the record-to-record variation of the information for all 55",
             RecordsPreset::MonteCarloAdvanced,
+        ),
+        e(
+            "ident-monte-carlo-rigid",
+            "ACOSS-16 Recommendations (rigid-body modes in the exact identifiability analysis, new)",
+            "new: the design of ident-monte-carlo with two synthetic rigid-body rotations added (the report's are not public); rigid-body b and c identified, ω = ζ = 0 held; checked against the expected Fisher information of the finite record from rest ; 45 of 57 parameters within [0.8, 1.25] of that bound, all 57 with the record-to-record variation of the information",
+            RecordsPreset::MonteCarloRigid,
         ),
         e(
             "ident-monte-carlo-roll",
@@ -47,7 +55,7 @@ pub fn entries() -> Vec<Entry> {
         e(
             "ident-add-one-mode",
             "ACOSS-16 Fig. 6-3 on a simulated record (add one mode at a time from data; fig-6-3 is the expected likelihood, new)",
-            "I falls with every added mode and levels off as in Fig. 6-3 (from a seeded TS1/position record of the first 10 advanced modes, not the report's expected likelihood of a 78-mode truth); final I equals all modes at once to 2e-5, 55 of 70 estimates within 1σ, the rest in the close pair 9/10 and mode 14",
+            "I falls with every added mode and levels off as in Fig. 6-3 (from a seeded TS1/position record of the first 10 advanced modes, not the report's expected likelihood of a 78-mode truth); modes closer than 10× the bound of (5-40) added together (9+10, 14+15, 22+23+24): all 70 estimates within 0.43 σ of all modes at once, final I equal to 2e-5; strictly one at a time 55 of 70 (mode 9 estimated before its neighbour 5 % away)",
             RecordsPreset::AddOneMode,
         ),
     ]
@@ -56,7 +64,9 @@ pub fn entries() -> Vec<Entry> {
 /// The options a preset uses.
 pub fn accepts(p: &RecordsPreset) -> Vec<Opt> {
     match p {
-        RecordsPreset::MonteCarloAdvanced | RecordsPreset::MonteCarloRoll => vec![Opt::Seed, Opt::Seeds],
+        RecordsPreset::MonteCarloAdvanced | RecordsPreset::MonteCarloRoll | RecordsPreset::MonteCarloRigid => {
+            vec![Opt::Seed, Opt::Seeds]
+        }
         RecordsPreset::AddOneMode => Vec::new(),
     }
 }
@@ -91,6 +101,16 @@ pub fn run(e: &Item<'_>, p: &RecordsPreset, ctx: &Ctx) -> anyhow::Result<Product
     let st = match p {
         RecordsPreset::MonteCarloAdvanced => {
             records::monte_carlo_advanced(
+                &crate::context::embedded("acoss2-advanced")?.model,
+                seeds,
+                seed0,
+                &progress,
+            )
+            .map_err(internal)?
+            .0
+        }
+        RecordsPreset::MonteCarloRigid => {
+            records::monte_carlo_rigid(
                 &crate::context::embedded("acoss2-advanced")?.model,
                 seeds,
                 seed0,

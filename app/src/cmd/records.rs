@@ -11,7 +11,7 @@ use acoss_analyses::ident::exact::FreeKind;
 use acoss_analyses::mle::MleError;
 use acoss_analyses::mle::criterion::Filter;
 use acoss_analyses::mle::experiment::{Design, Experiment, simulate as run_experiment};
-use acoss_analyses::mle::procedure::{IdentifyOptions, Method, identify as run_identify};
+use acoss_analyses::mle::procedure::{ADD_TOGETHER_FACTOR, IdentifyOptions, Method, identify as run_identify};
 use acoss_analyses::model::{ModalModel, OutputKind};
 use acoss_analyses::records::{Channel, Record, comment_values, parse_csv, to_csv};
 use acoss_analyses::section3::{Intensities, TestSignal};
@@ -227,6 +227,9 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
             }
         }
     }
+    if a.add_together.is_some() && !matches!(a.method, MethodArg::AddOneMode) {
+        return bad_input("option --add-together: applies to `--method add-one-mode` only".to_string());
+    }
     let opts = IdentifyOptions {
         filter,
         method: match a.method {
@@ -246,6 +249,7 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         modes: a.modes.clone(),
         r0,
         scan: a.scan,
+        add_together: a.add_together.unwrap_or(ADD_TOGETHER_FACTOR),
         ..IdentifyOptions::output_error()
     };
     let bar = indicatif::ProgressBar::new_spinner();
@@ -263,6 +267,7 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         "method": opts.method, "free": a.free.as_ref().map(|v| v.iter().map(|f| format!("{f:?}")).collect::<Vec<_>>()),
         "modes": opts.modes, "r0": r0, "output": output.as_str(), "start_model": lm.source,
         "truth": truth.as_ref().map(|t| t.source.clone()), "minimize": opts.minimize, "scan": opts.scan,
+        "add_together": (opts.method == Method::AddOneMode).then_some(opts.add_together),
     });
     let truth_model = truth.as_ref().map(|t| t.model.with_output_kind(output));
     // The model as given (its output units at their own level) for the figure.
