@@ -271,7 +271,10 @@ fn covariance_sums_compose_exactly() {
                 s += &p;
                 p = &f * &p * f.transpose() + &q;
             }
-            let scale = (0..n * n).map(|k| s[(k / n, k % n)].abs()).fold(0.0, f64::max).max(1e-300);
+            let scale = (0..n * n)
+                .map(|k| s[(k / n, k % n)].abs())
+                .fold(0.0, f64::max)
+                .max(1e-300);
             let err = (0..n * n)
                 .map(|k| (fast[(k / n, k % n)] - s[(k / n, k % n)]).abs())
                 .fold(0.0, f64::max);
@@ -343,7 +346,10 @@ fn rigid_body_information_grows_with_the_record_as_its_sensitivity_does() {
             p.information[(0, 0)]
         };
         let r = info(300.0) / info(150.0);
-        assert!((r / factor - 1.0).abs() < 0.01, "{ts:?}/{out:?}: ×{r}, expected ×{factor}");
+        assert!(
+            (r / factor - 1.0).abs() < 0.01,
+            "{ts:?}/{out:?}: ×{r}, expected ×{factor}"
+        );
     }
 }
 
@@ -356,7 +362,10 @@ fn rigid_body_information_grows_with_the_record_as_its_sensitivity_does() {
 fn rigid_body_coefficients_from_a_noise_free_record() {
     use acoss_analyses::studies::records::advanced_with_rigid;
     let truth = advanced_with_rigid(&advanced_model()).with_modes(&[1, 2, 9, 10]);
-    for (ts, out) in [(TestSignal::Ts1, OutputKind::Position), (TestSignal::Ts2, OutputKind::Rate)] {
+    for (ts, out) in [
+        (TestSignal::Ts1, OutputKind::Position),
+        (TestSignal::Ts2, OutputKind::Rate),
+    ] {
         let t = truth.with_output_kind(out);
         let design = Design {
             duration_s: 60.0,
@@ -368,7 +377,10 @@ fn rigid_body_coefficients_from_a_noise_free_record() {
         let start = perturbed(&t, 0.002, 0.05, 0.2);
         let lay = Layout::new(&start, None, None).unwrap();
         assert!(
-            lay.ids.iter().filter(|i| i.mode == 1).all(|i| matches!(i.kind, ParamKind::B(_) | ParamKind::C(_))),
+            lay.ids
+                .iter()
+                .filter(|i| i.mode == 1)
+                .all(|i| matches!(i.kind, ParamKind::B(_) | ParamKind::C(_))),
             "rigid-body mode: influence coefficients only"
         );
         let tv = truth_values(&t, &lay);
@@ -424,7 +436,7 @@ fn rigid_body_coefficients_from_a_noise_free_record() {
 /// against `predict_record`, diagonal by diagonal, within 4 standard errors of the mean
 /// (from the records' own spread). Two rigid-body modes and the close pair 9/10 of the
 /// advanced concept, TS2 and rate, 120 s. The spread prediction is never below the
-/// expected-information bound by more than sampling (Jensen: E[𝓘⁻¹] ⪰ E[𝓘]⁻¹).
+/// expected-information bound by more than sampling (Jensen: E[F⁻¹] ⪰ E[F]⁻¹).
 #[test]
 fn the_finite_record_information_is_the_mean_record_information() {
     use acoss_analyses::mle::predict::{information_spread, predict_record};
@@ -445,8 +457,17 @@ fn the_finite_record_information_is_the_mean_record_information() {
         let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1.0)).sqrt();
         let z = (mean - pr.information[(p, p)]) / (sd / m.sqrt()).max(1e-12 * mean);
         worst = worst.max(z.abs());
-        assert!(z.abs() < 4.0, "{:?}: mean {mean:e}, predicted {:e}, {z} SE", pr.layout.ids[p], pr.information[(p, p)]);
-        assert!(sp.sigma[p] >= 0.9 * pr.sigma_r[p], "{:?}: spread σ below the bound", pr.layout.ids[p]);
+        assert!(
+            z.abs() < 4.0,
+            "{:?}: mean {mean:e}, predicted {:e}, {z} SE",
+            pr.layout.ids[p],
+            pr.information[(p, p)]
+        );
+        assert!(
+            sp.sigma[p] >= 0.9 * pr.sigma_r[p],
+            "{:?}: spread σ below the bound",
+            pr.layout.ids[p]
+        );
     }
     eprintln!("largest deviation {worst:.2} SE");
 }

@@ -101,6 +101,74 @@ fn simulate_then_identify_writes_the_record_and_the_identified_model() {
     }
 }
 
+/// A rigid-body mode from the model file through both commands: the baseline roll axis
+/// (SISO) with a rigid-body roll mode added (ω = ζ = 0, b = c = 1/√I, I = 4·10⁶ kg·m²,
+/// synthetic), a noise-free TS2/rate record, the identification started with the rigid
+/// body's coefficient 20 % off and mode 9 0.3 % off: `identified.toml` keeps ω = ζ = 0 for
+/// the rigid body and gives its product cb and mode 9's ω to 1e-6.
+#[test]
+fn a_rigid_body_mode_is_identified_from_a_record() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (sim, id) = (tmp.path().join("sim"), tmp.path().join("id"));
+    let m = acoss_analyses::model::ModalModel::from_toml_str(acoss_assets::ACOSS2_BASELINE.text).unwrap();
+    let ids = m.group("roll").unwrap().modes.clone();
+    let mut truth = m.with_modes(&ids).siso(0, 0);
+    let mut rigid = truth.modes[0].clone();
+    rigid.id = 1;
+    rigid.omega_rad_per_s = 0.0;
+    rigid.zeta = 0.0;
+    rigid.isolator = false;
+    rigid.b = vec![1.0 / 4.0e6f64.sqrt()];
+    rigid.c = rigid.b.clone();
+    rigid.label = Some("rigid-body roll (synthetic)".into());
+    truth.modes.insert(0, rigid);
+    let tp = tmp.path().join("truth.toml");
+    std::fs::write(&tp, truth.to_toml_string()).unwrap();
+    let r = acoss(&[
+        "simulate",
+        "--model",
+        tp.to_str().unwrap(),
+        "--test-signal",
+        "ts2",
+        "--output",
+        "rate",
+        "--r0",
+        "0",
+        "--actuator-error",
+        "0",
+        "--duration",
+        "30",
+        "--out",
+        sim.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let mut start = truth.clone();
+    start.modes[0].b[0] *= 1.2;
+    start.modes[0].c[0] *= 1.2;
+    start.modes.iter_mut().find(|m| m.id == 9).unwrap().omega_rad_per_s *= 1.003;
+    let sp = tmp.path().join("start.toml");
+    std::fs::write(&sp, start.to_toml_string()).unwrap();
+    let r = acoss(&[
+        "identify",
+        sim.join("record.csv").to_str().unwrap(),
+        "--model",
+        sp.to_str().unwrap(),
+        "--modes",
+        "1,9",
+        "--out",
+        id.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let got = acoss_analyses::model::ModalModel::from_toml_str(&std::fs::read_to_string(id.join("identified.toml")).unwrap())
+        .unwrap();
+    let (g, t) = (got.mode(1).unwrap(), truth.mode(1).unwrap());
+    assert_eq!((g.omega_rad_per_s, g.zeta), (0.0, 0.0));
+    let cb = |m: &acoss_analyses::model::Mode| m.c[0] * m.b[0];
+    assert!((cb(g) / cb(t) - 1.0).abs() < 1e-6, "cb {} vs {}", cb(g), cb(t));
+    let w9 = got.mode(9).unwrap().omega_rad_per_s / truth.mode(9).unwrap().omega_rad_per_s;
+    assert!((w9 - 1.0).abs() < 1e-6, "ω₉ ratio {w9}");
+}
+
 #[test]
 fn bad_inputs_exit_2_naming_what_is_wrong_and_write_nothing() {
     let tmp = tempfile::tempdir().unwrap();
@@ -154,6 +222,25 @@ fn bad_inputs_exit_2_naming_what_is_wrong_and_write_nothing() {
         (
             vec!["identify", &good, "--model", &roll, "--modes", "99", "--out", o],
             "no mode 99",
+        ),
+        (
+            vec!["identify", &good, "--model", &roll, "--add-together", "5", "--out", o],
+            "--add-together",
+        ),
+        (
+            vec![
+                "identify",
+                &good,
+                "--model",
+                &roll,
+                "--method",
+                "add-one-mode",
+                "--add-together",
+                "-1",
+                "--out",
+                o,
+            ],
+            "--add-together",
         ),
         (
             vec!["identify", "nonexistent.csv", "--model", &roll, "--out", o],

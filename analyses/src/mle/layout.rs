@@ -89,17 +89,22 @@ fn pivot_rows(cols: &[Vec<f64>]) -> Option<Vec<usize>> {
     let scale = work.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
     let mut rows = Vec::new();
     for j in 0..work.len() {
-        let (l, v) = (0..ni)
-            .filter(|l| !rows.contains(l))
-            .map(|l| (l, work[j][l]))
-            .fold((usize::MAX, 0.0f64), |a, (l, v)| if v.abs() > a.1.abs() { (l, v) } else { a });
+        let (l, v) =
+            (0..ni)
+                .filter(|l| !rows.contains(l))
+                .map(|l| (l, work[j][l]))
+                .fold(
+                    (usize::MAX, 0.0f64),
+                    |a, (l, v)| if v.abs() > a.1.abs() { (l, v) } else { a },
+                );
         if l == usize::MAX || v.abs() <= 1e-12 * scale {
             return None;
         }
-        for k in j + 1..work.len() {
-            let f = work[k][l] / v;
-            for i in 0..ni {
-                work[k][i] -= f * work[j][i];
+        let pivot = work[j].clone();
+        for col in work.iter_mut().skip(j + 1) {
+            let f = col[l] / v;
+            for (x, p) in col.iter_mut().zip(&pivot) {
+                *x -= f * p;
             }
         }
         rows.push(l);
@@ -132,7 +137,11 @@ impl Layout {
             let Some(rows) = rows else {
                 return Err(MleError::InvalidModel(format!(
                     "{r} rigid-body modes (ids {}) with {n_in} inputs: their b vectors must be linearly independent (several modes at the same root s = 0 are identifiable only through Σ c bᵀ; keep at most as many rigid-body modes as independent input directions)",
-                    rigid_modes.iter().map(|&k| model.modes[k].id.to_string()).collect::<Vec<_>>().join(", ")
+                    rigid_modes
+                        .iter()
+                        .map(|&k| model.modes[k].id.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )));
             };
             Some(RigidHold {

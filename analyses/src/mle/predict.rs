@@ -265,7 +265,7 @@ pub fn predict(model: &ModalModel, design: &Design) -> Result<Prediction, MleErr
 /// many time constants, a rigid body's rate under TS2). A rigid body seen at position
 /// level, or at rate level under TS1, has a random-walk sensitivity whose information
 /// varies from record to record by O(1): the spread is then larger than this bound
-/// (E[𝓘⁻¹] > E[𝓘]⁻¹, checked by the Monte Carlo in `analyses/tests/mle_acceptance.rs`).
+/// (E[F⁻¹] > E[F]⁻¹, checked by the Monte Carlo in `analyses/tests/mle_acceptance.rs`).
 pub fn predict_record(model: &ModalModel, design: &Design) -> Result<RecordPrediction, MleError> {
     design.validate()?;
     if design.output == OutputKind::Acceleration {
@@ -473,7 +473,11 @@ pub fn information_spread(
     use rayon::prelude::*;
     design.validate()?;
     if design.r0 <= 0.0 {
-        return Err(MleError::option("r0", design.r0, "the prediction needs measurement noise R > 0"));
+        return Err(MleError::option(
+            "r0",
+            design.r0,
+            "the prediction needs measurement noise R > 0",
+        ));
     }
     if records < 2 {
         return Err(MleError::option("records", records as f64, "needs at least 2 records"));

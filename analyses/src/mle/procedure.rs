@@ -472,8 +472,7 @@ pub fn add_groups(model: &ModalModel, order: &[u32], factor: f64) -> Vec<Vec<u32
             if p.omega_rad_per_s == 0.0 {
                 m.omega_rad_per_s == 0.0
             } else {
-                (m.omega_rad_per_s - p.omega_rad_per_s).abs() / p.omega_rad_per_s
-                    < factor * 2.0 * m.zeta.max(p.zeta)
+                (m.omega_rad_per_s - p.omega_rad_per_s).abs() / p.omega_rad_per_s < factor * 2.0 * m.zeta.max(p.zeta)
             }
         });
         match groups.last_mut() {
@@ -650,13 +649,17 @@ pub fn truth_values(truth: &ModalModel, lay: &Layout) -> Vec<Option<f64>> {
             let b0 = Mat::<f64>::from_fn(r, r, |j, i| lay.base[h.modes[i]].b[h.rows[j]]);
             let lu = bl.partial_piv_lu();
             let m = faer::linalg::solvers::Solve::solve(&lu, &b0);
-            let minv_t = faer::linalg::solvers::DenseSolveCore::inverse(&m.partial_piv_lu()).transpose().to_owned();
+            let minv_t = faer::linalg::solvers::DenseSolveCore::inverse(&m.partial_piv_lu())
+                .transpose()
+                .to_owned();
             Some(
                 h.modes
                     .iter()
                     .enumerate()
                     .map(|(i, &k)| {
-                        let b = (0..lay.n_in).map(|l| (0..r).map(|q| tm[q].b[l] * m[(q, i)]).sum()).collect();
+                        let b = (0..lay.n_in)
+                            .map(|l| (0..r).map(|q| tm[q].b[l] * m[(q, i)]).sum())
+                            .collect();
                         let c = (0..lay.n_out)
                             .map(|j| (0..r).map(|q| tm[q].c[j] * minv_t[(q, i)]).sum())
                             .collect();

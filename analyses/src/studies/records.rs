@@ -634,7 +634,12 @@ pub fn monte_carlo_study(
     // Which ratio: 0 the primary prediction, 1 the runs' own Fisher, 2 the finite record.
     let pts = |checked: bool, which: u8| -> Vec<PlanePoint> {
         cmp.iter()
-            .filter(|c| c.checked == checked && c.ratio.is_finite() && c.predicted_relative > 0.0)
+            .filter(|c| {
+                c.checked == checked
+                    && c.ratio.is_finite()
+                    && c.predicted_relative > 0.0
+                    && c.predicted_relative.is_finite()
+            })
             .map(|c| PlanePoint {
                 x: c.predicted_relative.log10(),
                 y: match which {
@@ -663,7 +668,7 @@ pub fn monte_carlo_study(
     };
     let xs: Vec<f64> = cmp
         .iter()
-        .filter(|c| c.predicted_relative > 0.0)
+        .filter(|c| c.predicted_relative > 0.0 && c.predicted_relative.is_finite())
         .map(|c| c.predicted_relative.log10())
         .collect();
     let (x0, x1) = (
@@ -721,15 +726,13 @@ pub fn monte_carlo_study(
             },
         ],
         sets: {
-            let mut sets = vec![
-                PointSet {
-                    name: format!("vs {}, predicted error < 10 %", primary.name()),
-                    csv: "checked".into(),
-                    glyph: Glyph::Dot,
-                    tone: Tone::Series(0),
-                    points: pts(true, 0),
-                },
-            ];
+            let mut sets = vec![PointSet {
+                name: format!("vs {}, predicted error < 10 %", primary.name()),
+                csv: "checked".into(),
+                glyph: Glyph::Dot,
+                tone: Tone::Series(0),
+                points: pts(true, 0),
+            }];
             if primary == Primary::Exact {
                 sets.push(PointSet {
                     name: "vs the finite-record analysis, < 10 %".into(),
@@ -778,7 +781,7 @@ pub fn bias_study(
     record: Value,
 ) -> FigureStudy<Value> {
     let mut sets = Vec::new();
-    let mut marks = Vec::new();
+    let mut marks: Vec<Mark> = Vec::new();
     for (k, (name, pts, el)) in runs.iter().enumerate() {
         sets.push(PointSet {
             name: format!("runs, {name}"),
@@ -794,6 +797,15 @@ pub fn bias_study(
                 })
                 .collect(),
         });
+        // Sets with the same minimum (the same likelihood on records of another length)
+        // share one mark.
+        if let Some(k) = runs[..k].iter().position(|r| r.2 == *el) {
+            let first = &runs[k].0;
+            if let Some(m) = marks.iter_mut().find(|m| m.label == format!("I* min ({first})")) {
+                m.hover = format!("{}; also {name}", m.hover);
+            }
+            continue;
+        }
         marks.push(Mark {
             x: el.0,
             y: el.1,
@@ -974,7 +986,7 @@ pub fn monte_carlo_advanced(
     let (inside_record, exceptions_record) = tally(&cmp, |c| c.ratio_record);
     let (inside_spread, exceptions_spread) = tally(&cmp, |c| c.ratio_spread);
     let about = format!(
-        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {n_checked} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²) and assumes a stationary record. Extended to the sampled finite record from rest (the expected Fisher information of the {} s experiment: TS2 shaping, sampling, rate sensors, every mode pair and the start-up transient exact) it predicts {} of {n_checked}; outside: {}. What remains is the record-to-record variation of the information: modes 9 and 10 have 1/ζω = 100 s, a third of the record, so one record's information about their frequency varies by a factor 0.6–2.5 in σ, and the spread is E[𝓘⁻¹] > E[𝓘]⁻¹. Drawing {SPREAD_RECORDS} other test signals and averaging each record's 𝓘⁻¹ at the truth (no identification) predicts {} of {n_checked}; outside: {}. The runs' own (N H)⁻¹ at their estimates (root mean square): {} of {n_checked}; outside: {}. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
+        "Monte-Carlo check of the exact identifiability analysis (ACOSS-16 Table 6-4's method, Test Signal 2 and rate measurements by the Section 5 substitutions, T_ID = {} s): {} seeded experiments on the first 10 modes of the advanced concept (3×3, non-ILAS, {} parameters), each identified by output-error MLE (two-step procedure) from the truth's values. {} of {n_checked} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of the prediction; outside: {}. The exact analysis reflects Test Signal 2 and the rate sensors mode by mode at ω_i (U₂ω_i², R₂/ω_i²) and assumes a stationary record. Extended to the sampled finite record from rest (the expected Fisher information of the {} s experiment: TS2 shaping, sampling, rate sensors, every mode pair and the start-up transient exact) it predicts {} of {n_checked}; outside: {}. What remains is the record-to-record variation of the information: modes 9 and 10 have 1/ζω = 100 s, a third of the record, so one record's information about their frequency varies by a factor 0.6–2.5 in σ, and the spread is E[F⁻¹] > E[F]⁻¹, F one record's Fisher information. Drawing {SPREAD_RECORDS} other test signals and averaging each record's F⁻¹ at the truth (no identification) predicts {} of {n_checked}; outside: {}. The runs' own (N H)⁻¹ at their estimates (root mean square): {} of {n_checked}; outside: {}. The dotted lines are the 95 % sampling band of a standard deviation from {} runs (±1.96/√(2(n−1))), so about 5 % of the points fall outside it by chance.",
         design.duration_s,
         mc.converged,
         mc.ids.len(),
@@ -1037,8 +1049,18 @@ pub fn advanced_with_rigid(advanced: &ModalModel) -> ModalModel {
     let s = 1.0 / RIGID_INERTIA_KG_M2.sqrt();
     let h = RIGID_ARM_M;
     for (id, b, c, label) in [
-        (1, [s, 0.0, 0.0], [0.0, h * s, 0.0], "rigid-body rotation about x (synthetic)"),
-        (2, [0.0, s, 0.0], [-h * s, 0.0, 0.0], "rigid-body rotation about y (synthetic)"),
+        (
+            1,
+            [s, 0.0, 0.0],
+            [0.0, h * s, 0.0],
+            "rigid-body rotation about x (synthetic)",
+        ),
+        (
+            2,
+            [0.0, s, 0.0],
+            [-h * s, 0.0, 0.0],
+            "rigid-body rotation about y (synthetic)",
+        ),
     ] {
         let mut mode = m.modes[0].clone();
         mode.id = id;
@@ -1091,17 +1113,10 @@ pub fn monte_carlo_rigid(
     let (inside_spread, exceptions_spread) = tally(&cmp, |c| c.ratio_spread);
     let rigid_text: Vec<String> = rigid
         .iter()
-        .map(|c| {
-            format!(
-                "{} {} / {}",
-                c.parameter,
-                short(c.ratio, 3),
-                short(c.ratio_spread, 3)
-            )
-        })
+        .map(|c| format!("{} {} / {}", c.parameter, short(c.ratio, 3), short(c.ratio_spread, 3)))
         .collect();
     let about = format!(
-        "Monte-Carlo check of the exact identifiability analysis extended to rigid-body modes (ACOSS-16 Recommendations: \"the capability to identify rigid-body modes … should be added to the exact identifiability analysis software\"). Truth and identification model: the first 10 advanced modes and two synthetic rigid-body rotations (modes 1 and 2, about x and y; I = {} kg·m², node 11 at {} m from the centre of mass; the report's values are not public), Test Signal 2, rate measurements, {} s, {} seeded experiments, each identified by output-error MLE with the rigid-body b and c free and their ω = ζ = 0 held ({} parameters). The two rigid bodies share the root s = 0, so only Σ c bᵀ is identifiable: the 2×2 block of their b at the pivot inputs is held (8 of their 12 coefficients free). The stationary exact analysis has no answer here (a rigid body's residual covariance grows without bound, Section 5); the prediction is the expected Fisher information of the sampled finite record from rest. {} of {n_checked} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of it; outside: {}. With the record-to-record variation of the information ({SPREAD_RECORDS} other test signals, each record's 𝓘⁻¹ at the truth averaged): {} of {n_checked}; outside: {}. Rigid-body coefficients, empirical over the finite-record / record-to-record prediction: {}. Against the runs' own (N H)⁻¹: {} of {n_checked}; outside: {}. Under TS2 a rigid body's rate is the white test sample itself, so its information grows like T; with position sensors or TS1 it grows like T² … T⁴ (checked in analyses/tests/mle.rs). Dotted lines: the 95 % sampling band of a standard deviation from {} runs.",
+        "Monte-Carlo check of the exact identifiability analysis extended to rigid-body modes (ACOSS-16 Recommendations: \"the capability to identify rigid-body modes … should be added to the exact identifiability analysis software\"). Truth and identification model: the first 10 advanced modes and two synthetic rigid-body rotations (modes 1 and 2, about x and y; I = {} kg·m², node 11 at {} m from the centre of mass; the report's values are not public), Test Signal 2, rate measurements, {} s, {} seeded experiments, each identified by output-error MLE with the rigid-body b and c free and their ω = ζ = 0 held ({} parameters). The two rigid bodies share the root s = 0, so only Σ c bᵀ is identifiable: the 2×2 block of their b at the pivot inputs is held (8 of their 12 coefficients free). The stationary exact analysis has no answer here (a rigid body's residual covariance grows without bound, Section 5); the prediction is the expected Fisher information of the sampled finite record from rest. {} of {n_checked} parameters with a predicted relative error below 10 % have an empirical standard deviation within [0.8, 1.25] of it; outside: {}. With the record-to-record variation of the information ({SPREAD_RECORDS} other test signals, each record's F⁻¹ at the truth averaged): {} of {n_checked}; outside: {}. Rigid-body coefficients, empirical over the finite-record / record-to-record prediction: {}. Against the runs' own (N H)⁻¹: {} of {n_checked}; outside: {}. Under TS2 a rigid body's rate is the white test sample itself, so its information grows like T; with position sensors or TS1 it grows like T² … T⁴ (checked in analyses/tests/mle.rs). Dotted lines: the 95 % sampling band of a standard deviation from {} runs.",
         short(RIGID_INERTIA_KG_M2, 3),
         RIGID_ARM_M,
         design.duration_s,
@@ -1142,8 +1157,10 @@ pub fn monte_carlo_rigid(
 /// One filter's roll-axis Monte Carlo.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RollCheck {
-    /// `no filter` / `Kalman filter`.
+    /// `no filter` / `Kalman filter` and the record length.
     pub filter: String,
+    /// Record length (s).
+    pub duration_s: f64,
     /// Expected-likelihood minimum (ω, ζ).
     pub el_minimum: (f64, f64),
     /// Monte-Carlo mean (ω, ζ).
@@ -1160,10 +1177,14 @@ pub struct RollCheck {
     pub estimates: Vec<(f64, f64)>,
 }
 
+/// The longer roll-axis record of [`monte_carlo_roll`] (s).
+pub const ROLL_LONG_S: f64 = 1200.0;
+
 /// `ident-monte-carlo-roll`: the baseline roll axis (7-mode truth), a 1-mode model at
 /// mode 9 (ω, ζ identified, b at the truth's), 200 Hz, W = 0.01 U₁, U₁ = 4e-2,
-/// R₁ = 1e-14, 300 s, with and without the filter; the Monte-Carlo means against the
-/// expected-likelihood minima of Figs 4-5 and 4-6.
+/// R₁ = 1e-14, 300 s, with and without the filter, and with the filter on
+/// [`ROLL_LONG_S`]; the Monte-Carlo means against the expected-likelihood minima of
+/// Figs 4-5 and 4-6.
 pub fn monte_carlo_roll(
     baseline: &ModalModel,
     seeds: usize,
@@ -1175,7 +1196,15 @@ pub fn monte_carlo_roll(
     let (w_t, z_t) = (start.modes[0].omega_rad_per_s, start.modes[0].zeta);
     let design = Design::report(TestSignal::Ts1, OutputKind::Position);
     let mut checks = Vec::new();
-    for filt in [false, true] {
+    for (filt, seconds) in [
+        (false, design.duration_s),
+        (true, design.duration_s),
+        (true, ROLL_LONG_S),
+    ] {
+        let design = Design {
+            duration_s: seconds,
+            ..design.clone()
+        };
         let mut setup = KalmanSetup::report();
         if !filt {
             setup.w0_filter = 0.0;
@@ -1208,11 +1237,8 @@ pub fn monte_carlo_roll(
         let (mw, sw) = stat(est.iter().map(|x| x.0).collect());
         let (mz, sz) = stat(est.iter().map(|x| x.1).collect());
         checks.push(RollCheck {
-            filter: if filt {
-                "Kalman filter".into()
-            } else {
-                "no filter".into()
-            },
+            filter: format!("{}, {seconds} s", if filt { "Kalman filter" } else { "no filter" }),
+            duration_s: seconds,
             el_minimum: (m.omega_rad_per_s, m.zeta),
             mean: (mw, mz),
             se: (sw, sz),
@@ -1242,7 +1268,7 @@ pub fn monte_carlo_roll(
         })
         .collect();
     let about = format!(
-        "Monte-Carlo check of the expected-likelihood biases (ACOSS-16 Figs 4-5, 4-6, Section 4): the baseline roll axis (7 modes) at 200 Hz, W = 0.01 U₁, U₁ = 4e-2, R₁ = 1e-14, 300 s, a one-mode model at mode 9 (ω, ζ identified; b at the truth's, as in the sweeps), {seeds} seeds each. {}. The spread of the runs is far wider than the curvature of I* predicts (the residual of a one-mode model holds the six unmodelled modes' response, which is coloured, not white), so the test is on the means.",
+        "Monte-Carlo check of the expected-likelihood biases (ACOSS-16 Figs 4-5, 4-6, Section 4): the baseline roll axis (7 modes) at 200 Hz, W = 0.01 U₁, U₁ = 4e-2, R₁ = 1e-14, 300 s, a one-mode model at mode 9 (ω, ζ identified; b at the truth's, as in the sweeps), {seeds} seeds each. {}. At 300 s the filter's ζ̂ is not yet asymptotic: some runs' record minimum lies beyond the stability boundary and the mean falls short of the I* minimum; at {ROLL_LONG_S} s no run reaches the boundary and the mean is within the standard errors (the report recommends identification times of 5 to 10 minutes). The spread of the runs is far wider than the curvature of I* predicts (the residual of a one-mode model holds the six unmodelled modes' response, which is coloured, not white), so the test is on the means.",
         lines.join(". ")
     );
     let runs: Vec<RunSet> = checks
@@ -1250,7 +1276,7 @@ pub fn monte_carlo_roll(
         .map(|c| (c.filter.clone(), c.estimates.clone(), c.el_minimum))
         .collect();
     let record = json!({"design": design, "seeds": seeds, "first_seed": seed0, "checks": checks.iter().map(|c| json!({
-        "filter": c.filter, "el_minimum": c.el_minimum, "mean": c.mean, "se": c.se, "deviation_in_se": c.deviation_in_se,
+        "filter": c.filter, "duration_s": c.duration_s, "el_minimum": c.el_minimum, "mean": c.mean, "se": c.se, "deviation_in_se": c.deviation_in_se,
         "at_boundary": c.at_boundary, "runs": c.runs})).collect::<Vec<_>>()});
     Ok((
         bias_study(
@@ -1336,7 +1362,11 @@ pub fn add_one_mode(advanced: &ModalModel) -> Result<(FigureStudy<Value>, AddOne
     st.caption = "Add one mode at a time: I per identification-model order (Fig. 6-3)".into();
     st.about_md = format!(
         "ACOSS-16 Section 6, \"Add One Mode at a Time\" and Fig. 6-3: Test Signal 1, position sensors, Table 3-2 intensities, no process noise, 300 s, seed 1; the first 10 modes of the advanced concept added from low to high frequency, only the new modes' parameters estimated at each step (started at the truth's values). Modes closer than 10 times the bound of (5-40), |Δω|/ω < 10·2ζ (here 10 %), are added together — the report's \"in some cases it is expected that maybe two or three modes would have to be added at one time\": {}. I per order: {} (the report's curve levels off because its isolator modes are missing; here the record has exactly the 10 modes, so I falls to the noise level at order 10). Against all 10 modes at once from the same record: {} of {} parameters agree within one standard deviation of the all-at-once estimate, the largest difference is {} σ (I {} against {}). Strictly one mode at a time (`--add-together 0`): {} of {} within one σ, the largest difference {} σ, in modes {} (mode 9 is estimated while its neighbour 5 % away is still missing). {}",
-        add.stages.iter().map(|s| s.label.clone()).collect::<Vec<_>>().join("; "),
+        add.stages
+            .iter()
+            .map(|s| s.label.clone())
+            .collect::<Vec<_>>()
+            .join("; "),
         add.stages
             .iter()
             .map(|s| format!("{} at order {}", short(s.value, 7), s.model_modes))

@@ -43,13 +43,13 @@ pub fn entries() -> Vec<Entry> {
         e(
             "ident-monte-carlo-rigid",
             "ACOSS-16 Recommendations (rigid-body modes in the exact identifiability analysis, new)",
-            "new: the design of ident-monte-carlo with two synthetic rigid-body rotations added (the report's are not public); rigid-body b and c identified, ω = ζ = 0 held; checked against the expected Fisher information of the finite record from rest ; 45 of 57 parameters within [0.8, 1.25] of that bound, all 57 with the record-to-record variation of the information",
+            "new: the design of ident-monte-carlo with two synthetic rigid-body rotations added (the report's are not public); rigid-body b and c identified, ω = ζ = 0 held; checked against the expected Fisher information of the finite record from rest ; 45 of 57 parameters within [0.8, 1.25] of that bound, 50 of 57 with the record-to-record variation of the information, the 8 rigid-body coefficients 1.01–1.28 of the bound",
             RecordsPreset::MonteCarloRigid,
         ),
         e(
             "ident-monte-carlo-roll",
             "ACOSS-16 Figs 4-5 and 4-6 checked by Monte Carlo (new)",
-            "new: 50 seeds of the roll-axis experiment, a one-mode model at mode 9: the mean of the estimated ω, ζ is within 1.3 standard errors of the I* minima except ζ with the filter (−3.7 SE: 5 runs end at ζ → 0)",
+            "new: 50 seeds of the roll-axis experiment, a one-mode model at mode 9: the mean of the estimated ω, ζ is within 1.3 standard errors of the I* minima except ζ with the filter on 300 s records (−3.7 SE: 5 runs end at ζ → 0); on 1200 s records −0.35 SE, no run at the boundary",
             RecordsPreset::MonteCarloRoll,
         ),
         e(
@@ -80,7 +80,7 @@ pub fn run(e: &Item<'_>, p: &RecordsPreset, ctx: &Ctx) -> anyhow::Result<Product
         let b = ProgressBar::new(
             seeds as u64
                 * if matches!(p, RecordsPreset::MonteCarloRoll) {
-                    2
+                    3
                 } else {
                     1
                 },
