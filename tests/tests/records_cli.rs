@@ -159,8 +159,9 @@ fn a_rigid_body_mode_is_identified_from_a_record() {
         id.to_str().unwrap(),
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let got = acoss_analyses::model::ModalModel::from_toml_str(&std::fs::read_to_string(id.join("identified.toml")).unwrap())
-        .unwrap();
+    let got =
+        acoss_analyses::model::ModalModel::from_toml_str(&std::fs::read_to_string(id.join("identified.toml")).unwrap())
+            .unwrap();
     let (g, t) = (got.mode(1).unwrap(), truth.mode(1).unwrap());
     assert_eq!((g.omega_rad_per_s, g.zeta), (0.0, 0.0));
     let cb = |m: &acoss_analyses::model::Mode| m.c[0] * m.b[0];
