@@ -75,14 +75,14 @@ fn grid(model: &ModalModel, t: f64) -> Vec<f64> {
     g
 }
 
-/// The prediction for identifying every parameter of `model` (the truth, also the
-/// identification model) from the experiment `design`.
-pub fn predict(model: &ModalModel, design: &Design) -> Result<Prediction, MleError> {
+/// The checks of [`predict`] and [`predict_record`]: valid numbers, position or rate
+/// sensors (their sensitivity states carry no direct feedthrough), measurement noise R > 0.
+fn check_design(design: &Design, what: &str) -> Result<(), MleError> {
     design.validate()?;
     if design.output == OutputKind::Acceleration {
-        return Err(MleError::InvalidModel(
-            "the sampled prediction is implemented for position and rate sensors".into(),
-        ));
+        return Err(MleError::InvalidModel(format!(
+            "{what} is implemented for position and rate sensors"
+        )));
     }
     if design.r0 <= 0.0 {
         return Err(MleError::option(
@@ -91,6 +91,13 @@ pub fn predict(model: &ModalModel, design: &Design) -> Result<Prediction, MleErr
             "the prediction needs measurement noise R > 0",
         ));
     }
+    Ok(())
+}
+
+/// The prediction for identifying every parameter of `model` (the truth, also the
+/// identification model) from the experiment `design`.
+pub fn predict(model: &ModalModel, design: &Design) -> Result<Prediction, MleError> {
+    check_design(design, "the sampled prediction")?;
     let lay = Layout::new(model, None, None)?;
     let v = lay.values(&lay.start());
     let t = design.sample_time_s;
@@ -267,19 +274,7 @@ pub fn predict(model: &ModalModel, design: &Design) -> Result<Prediction, MleErr
 /// varies from record to record by O(1): the spread is then larger than this bound
 /// (E[F⁻¹] > E[F]⁻¹, checked by the Monte Carlo in `analyses/tests/mle_acceptance.rs`).
 pub fn predict_record(model: &ModalModel, design: &Design) -> Result<RecordPrediction, MleError> {
-    design.validate()?;
-    if design.output == OutputKind::Acceleration {
-        return Err(MleError::InvalidModel(
-            "the finite-record prediction is implemented for position and rate sensors".into(),
-        ));
-    }
-    if design.r0 <= 0.0 {
-        return Err(MleError::option(
-            "r0",
-            design.r0,
-            "the prediction needs measurement noise R > 0",
-        ));
-    }
+    check_design(design, "the finite-record prediction")?;
     let lay = Layout::new(model, None, None)?;
     let v = lay.values(&lay.start());
     let t = design.sample_time_s;

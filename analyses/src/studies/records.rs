@@ -907,17 +907,7 @@ pub fn predicted_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo) ->
 /// The finite-record prediction ([`predict_record`]) of each parameter of `mc`.
 pub fn record_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo) -> Result<Vec<f64>, MleError> {
     let pr = predict_record(truth, design)?;
-    Ok(mc
-        .stats
-        .iter()
-        .map(|s| {
-            pr.layout
-                .ids
-                .iter()
-                .position(|i| *i == s.id)
-                .map_or(f64::NAN, |p| pr.sigma_r[p])
-        })
-        .collect())
+    Ok(by_id(mc, &pr.layout.ids, &pr.sigma_r))
 }
 
 /// Test signals drawn for [`information_spread`] (its seeds start at the Monte Carlo's
@@ -929,17 +919,15 @@ pub const SPREAD_SEED_OFFSET: u64 = 1_000_000;
 /// The record-to-record prediction ([`information_spread`]) of each parameter of `mc`.
 pub fn spread_sigmas(truth: &ModalModel, design: &Design, mc: &MonteCarlo, seed0: u64) -> Result<Vec<f64>, MleError> {
     let sp = information_spread(truth, design, SPREAD_RECORDS, seed0 + SPREAD_SEED_OFFSET)?;
-    Ok(mc
-        .stats
+    Ok(by_id(mc, &sp.layout.ids, &sp.sigma))
+}
+
+/// `values` (one per parameter of `ids`) in the order of `mc.stats` (NaN where absent).
+fn by_id(mc: &MonteCarlo, ids: &[crate::ident::exact::ParamId], values: &[f64]) -> Vec<f64> {
+    mc.stats
         .iter()
-        .map(|s| {
-            sp.layout
-                .ids
-                .iter()
-                .position(|i| *i == s.id)
-                .map_or(f64::NAN, |p| sp.sigma[p])
-        })
-        .collect())
+        .map(|s| ids.iter().position(|i| *i == s.id).map_or(f64::NAN, |p| values[p]))
+        .collect()
 }
 
 /// Of the checked parameters: how many have `ratio` within [0.8, 1.25], and the others
