@@ -19,14 +19,15 @@ fn advanced() -> ModalModel {
 /// expected-likelihood minimum of Fig. 4-6 (no filter) and Fig. 4-5 (filter), in standard
 /// errors of the mean (a correct estimator is within 3 SE with probability 0.997).
 ///
-/// Observed (seeds 1..50): no filter −1.01 (ω), −0.86 (ζ); filter −1.26 (ω), −3.70 (ζ).
+/// Observed (seeds 1..50): no filter −1.02 (ω), −0.86 (ζ); filter −1.28 (ω), −3.70 (ζ).
 /// The filter's ζ at 300 s misses the 3-SE bound: 5 of the 50 runs end on the stability
 /// boundary ζ̂ → 0 (the record's minimum lies beyond it) and the spread (std ζ̂ ≈ 50 % of
 /// ζ) is far wider than I*'s curvature predicts (the residual holds six unmodelled
 /// modes): the 300 s estimator is not yet in its asymptotic regime. On 1200 s records
 /// (the same seeds) no run reaches the boundary, std ζ̂ falls to 19 % of ζ and the mean is
-/// −0.35 SE from the minimum. The test asserts 3 SE for the three 300 s means that hold
-/// and for both 1200 s means, and bounds the 300 s filter ζ at 5 SE.
+/// −0.35 SE from the minimum. The boundary runs are the records' own minima (next test),
+/// so it is the estimator, not the search. The test asserts 3 SE for the three 300 s means
+/// that hold and for both 1200 s means, and bounds the 300 s filter ζ at 5 SE.
 #[test]
 fn roll_axis_means_equal_the_expected_likelihood_minima() {
     let (_, checks) = monte_carlo_roll(&baseline(), 50, 1, &|| {}).unwrap();
@@ -55,6 +56,63 @@ fn roll_axis_means_equal_the_expected_likelihood_minima() {
     assert_eq!(long.duration_s, 1200.0);
     // The two minima differ as Figs 4-5/4-6 say: the filter biases ζ low (−7.5 %).
     assert!(kf.el_minimum.1 < oe.el_minimum.1);
+}
+
+/// The runs of the roll-axis Monte Carlo whose damping ends on the stability boundary
+/// (filter, 300 s: seeds 3, 23, 25, 37, 40 of 1..50) are the record's own maximum-
+/// likelihood estimates, not a failure of the search: on a grid over ω 1.85 … 2.20 rad/s
+/// (0.0025 apart) and ζ 0 … 0.03 no point has a lower I (observed: the grid minimum is
+/// 0.002 … 0.84 above, N·ΔI), and the truth (ω = 1.9936, ζ = 0.005) is 50–150 above (N·ΔI, a
+/// log-likelihood ratio; a correct model and a 2-parameter estimate would make it ≈ 1).
+/// With the residual holding six unmodelled modes, 300 s records are too short for the
+/// filter's damping estimate to be near its asymptotic law; that is why its mean misses
+/// the I* minimum (above). Also a check of the active-set Newton step: with the damping
+/// held on its floor the frequency is still minimised (before it, seed 40 stopped 3.1
+/// N·ΔI above the grid minimum).
+#[test]
+fn boundary_runs_are_the_records_own_minima() {
+    use acoss_analyses::ident::exact::FreeKind;
+    use acoss_analyses::likelihood::KalmanSetup;
+    use acoss_analyses::mle::criterion::{DataCriterion, Filter};
+    use acoss_analyses::mle::experiment::{Design, simulate};
+    use acoss_analyses::mle::layout::Layout;
+    use acoss_analyses::mle::procedure::{IdentifyOptions, identify};
+    use acoss_analyses::model::OutputKind;
+    use acoss_analyses::section3::TestSignal;
+    let truth = roll_axis(&baseline());
+    let start = truth.with_modes(&[9]);
+    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+    let free = vec![FreeKind::Omega2, FreeKind::TwoZetaOmega];
+    let opts = IdentifyOptions {
+        filter: Filter::Kalman {
+            w0: KalmanSetup::report().w0_filter,
+        },
+        r0: Some(design.r0),
+        free: Some(free.clone()),
+        ..IdentifyOptions::output_error()
+    };
+    for seed in [3, 23, 25, 37, 40] {
+        let exp = simulate(&truth, &Design { seed, ..design.clone() }).unwrap();
+        let id = identify(&exp, &start, &opts).unwrap();
+        let w = id.estimate[0].sqrt();
+        let z = id.estimate[1] / (2.0 * w);
+        assert!(z < 1e-6, "seed {seed}: ζ = {z}");
+        let lay = Layout::new(&start, Some(&free), None).unwrap();
+        let crit = DataCriterion::new(lay, &exp, vec![design.r0 / exp.sample_time_s; exp.n_out], opts.filter).unwrap();
+        let n = exp.n_samples() as f64;
+        let at = |w: f64, z: f64| n * (crit.value_at(&[w * w, 2.0 * z * w]) - id.value);
+        let mut lowest = f64::INFINITY;
+        for k in 0..=140 {
+            let w = 1.85 + 0.0025 * k as f64;
+            for z in [1e-9, 5e-4, 1e-3, 2e-3, 3e-3, 5e-3, 8e-3, 0.015, 0.03] {
+                lowest = lowest.min(at(w, z));
+            }
+        }
+        let truth_gap = at(1.9936, 0.005);
+        eprintln!("seed {seed}: ω {w}, grid {lowest}, truth {truth_gap}");
+        assert!(lowest > -0.05, "seed {seed}: a grid point {lowest} below the estimate");
+        assert!(truth_gap > 20.0, "seed {seed}: truth only {truth_gap} above");
+    }
 }
 
 /// `acoss2-advanced`, first 10 modes, TS2 and rate sensors, 300 s, 50 seeds: the empirical
@@ -169,20 +227,60 @@ fn add_one_mode_lowers_i_with_every_mode() {
 }
 
 /// The report's claim after (5-29): the two-step procedure converges from ½ to 2 times
-/// the true frequency. On the expected likelihood (the exact analysis, where the report
-/// made it) of the roll axis with the model = truth and mode 9 started off: it holds
-/// within ±5 % (0.95, 1.05 converge to 1.9936 rad/s); from 0.5, 0.6, 0.8, 1.1, 2.0 mode 9
-/// converges to 8.62 rad/s (another truth mode's valley, the model then has two modes
-/// there), from 0.7, 0.9, 1.25, 1.5 Newton–Raphson does not converge in 60 iterations.
-/// The report's own analysis of the ω² valley explains it: the gradient method converges
-/// from above only within $\omega^2_{start}/\omega_*^2 - 1 < 4\zeta^{2/3}$ (5-32b), 12 % in
-/// ω² for ζ = 0.005, and Newton–Raphson within 2ζ (5-31); beyond that I* falls with
-/// growing ω² and the step runs on into the next valley. A start at twice the frequency
-/// cannot converge by those two steps; the frequency search (next test) is needed.
-/// The test asserts the ±5 % that holds; the finding is in the README.
+/// the true frequency. The report made it for the exact analysis ("numerical results
+/// obtained using the exact identification analysis software"), so this is on the expected
+/// likelihood I* of the roll axis.
+///
+/// (a) The roll-axis case of the Monte-Carlo check above (1-mode model at mode 9 against
+/// the 7-mode truth, ω² and 2ζω identified, output error; uncorrelated process noise only
+/// adds a constant to I* there, (5-34) with ε = 0): from every start 0.5 … 2.0 it ends on
+/// the I* minimum ω = 1.99364 rad/s, ζ = 0.005 (to 1e-8). Observed path: Step 1 alone ends
+/// in the falling tail beyond the valley (4.8–6.8 rad/s from 0.5, 0.6, 0.8 … 2.0, as
+/// (5-32b) predicts for a start more than 4ζ^{2/3} above it), and Newton–Raphson with the
+/// damping free widens the mode (ζ up to 0.027, five times the truth) until the valley is
+/// reached, then narrows it again: 6–50 iterations.
+///
+/// (b) The model = truth (7 modes, all parameters free) with mode 9 started off: only
+/// ±5 % converges (0.95, 1.05 → 1.9936 rad/s); from 0.5, 0.6, 0.8, 1.1, 2.0 mode 9 ends
+/// in mode 22's valley and from 0.7, 0.9, 1.25, 1.5 Newton–Raphson does not stop in 60
+/// iterations. With the other six modes present mode 9 has no room to widen without
+/// spoiling the fit of mode 10 next to it (5 % above). The test asserts (a) and the ±5 %
+/// of (b); the finding is in the README.
 #[test]
 fn convergence_of_the_two_step_procedure_on_the_expected_likelihood() {
+    use acoss_analyses::ident::exact::FreeKind;
     let truth = roll_axis(&baseline());
+    // (a) 1-mode model, ω² and 2ζω.
+    let opts = ExactOptions {
+        free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
+        ..ExactOptions::position(4e-2, 1e-14)
+    };
+    let reference = {
+        let start = truth.with_modes(&[9]);
+        let lik = ExpectedLikelihood::new(&truth, &start, &opts).unwrap();
+        two_step(&lik, &lik.initial_alpha(), &MinimizeOptions::default()).unwrap()
+    };
+    let (w_ref, z_ref) = (
+        reference.alpha[0].sqrt(),
+        reference.alpha[1] / (2.0 * reference.alpha[0].sqrt()),
+    );
+    assert!(
+        (w_ref / 1.9936 - 1.0).abs() < 1e-4 && (z_ref / 0.005 - 1.0).abs() < 1e-2,
+        "{w_ref} {z_ref}"
+    );
+    for f in [0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.25, 1.5, 1.75, 2.0] {
+        let mut start = truth.with_modes(&[9]);
+        start.modes[0].omega_rad_per_s *= f;
+        let lik = ExpectedLikelihood::new(&truth, &start, &opts).unwrap();
+        let m = two_step(&lik, &lik.initial_alpha(), &MinimizeOptions::default()).unwrap();
+        let w = m.alpha[0].sqrt();
+        let z = m.alpha[1] / (2.0 * w);
+        assert!(
+            (w / w_ref - 1.0).abs() < 1e-8 && (z / z_ref - 1.0).abs() < 1e-6,
+            "f = {f}: ω = {w}, ζ = {z}"
+        );
+    }
+    // (b) model = truth, all parameters: ±5 %.
     for f in [0.95, 1.05] {
         let mut start = truth.clone();
         start.modes.iter_mut().find(|m| m.id == 9).unwrap().omega_rad_per_s *= f;
@@ -198,6 +296,73 @@ fn convergence_of_the_two_step_procedure_on_the_expected_likelihood() {
             "f = {f}: ω₉ = {}",
             m.alpha[p].sqrt()
         );
+    }
+}
+
+/// The same claim on records of the roll-axis case (1-mode model at mode 9, ω² and 2ζω,
+/// 300 s, W = 0.01 U₁, R₁ = 1e-14), with and without the Kalman filter, seeds 1 and 3
+/// (seed 3's damping ends on the stability boundary ζ̂ → 0, with and without the filter).
+///
+/// The two steps alone do not converge on a record: the record's likelihood in ω away
+/// from the valley is rippled (a 300 s record resolves the test signal's periodogram to
+/// 2π/300 s ≈ 0.02 rad/s, the half-power width 2ζω of the mode, so |U(jω)|² fluctuates
+/// by its own size from one width to the next), and the steps stop in the ripples —
+/// observed, seed 1 without the filter: from 0.5 … 0.9 and 1.25 at 1.759 rad/s, from 1.5,
+/// 1.75, 2.0 at 2.91, 3.54, 3.91; only 0.95 … 1.1 reach the valley. With the frequency
+/// search first (`--scan 2.5`) every start from ½ to 2 ends on the estimate from the truth
+/// start: observed within 0.012 σ (seed 1) and 0.004 σ (seed 3, where the damping is held
+/// on its floor and the frequency still minimised, see `lower_bound` in `minimize`).
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search() {
+    use acoss_analyses::ident::exact::FreeKind;
+    use acoss_analyses::likelihood::KalmanSetup;
+    use acoss_analyses::mle::criterion::Filter;
+    use acoss_analyses::mle::experiment::{Design, simulate};
+    use acoss_analyses::mle::procedure::{IdentifyOptions, identify};
+    use acoss_analyses::model::OutputKind;
+    use acoss_analyses::section3::TestSignal;
+    let truth = roll_axis(&baseline());
+    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+    let w0 = KalmanSetup::report().w0_filter;
+    for seed in [1, 3] {
+        let exp = simulate(&truth, &Design { seed, ..design.clone() }).unwrap();
+        for filter in [Filter::None, Filter::Kalman { w0 }] {
+            let plain = IdentifyOptions {
+                filter,
+                r0: Some(design.r0),
+                free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
+                ..IdentifyOptions::output_error()
+            };
+            let opts = IdentifyOptions {
+                scan: Some(2.5),
+                ..plain.clone()
+            };
+            let reference = identify(&exp, &truth.with_modes(&[9]), &opts).unwrap();
+            let start_at = |f: f64| {
+                let mut start = truth.with_modes(&[9]);
+                start.modes[0].omega_rad_per_s *= f;
+                start
+            };
+            for f in [0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.25, 1.5, 1.75, 2.0] {
+                let id = identify(&exp, &start_at(f), &opts).unwrap();
+                let d = (id.estimate[0] - reference.estimate[0]).abs() / reference.sigma[0];
+                assert!(
+                    d < 0.05,
+                    "seed {seed}, {filter:?}, f = {f}: ω {} against {} ({d} σ)",
+                    id.estimate[0].sqrt(),
+                    reference.estimate[0].sqrt()
+                );
+            }
+            if seed == 1 {
+                // Without the search, from twice the frequency the steps stop far above.
+                let id = identify(&exp, &start_at(2.0), &plain).unwrap();
+                assert!(
+                    id.estimate[0].sqrt() > 1.5 * reference.estimate[0].sqrt(),
+                    "{filter:?}: {}",
+                    id.estimate[0].sqrt()
+                );
+            }
+        }
     }
 }
 

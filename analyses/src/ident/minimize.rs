@@ -15,6 +15,12 @@
 //!    the report does not need from true starting values but a user's model may: a step
 //!    that does not decrease $J$ is halved (up to 30 times), and an indefinite Hessian is
 //!    regularised by adding $\lambda\,\mathrm{diag}(H)$ (Levenberg), $\lambda$ growing ×10.
+//!    A parameter with an open lower bound ([`Criterion::floor`]: a record's
+//!    $2\zeta\omega > 0$, whose minimum can lie past the stability boundary) stays on or
+//!    above a floor just inside it: a step that would cross the floor is shortened to end
+//!    on it, and the parameter is then held there while its gradient points out, the
+//!    steps going on over the others (an active-set Newton method). The frequency of a
+//!    mode whose damping ends on the boundary is so still minimised.
 //!
 //! # Tolerances
 //! NR stops when every Hessian-scaled step $|\Delta\alpha_p|\sqrt{H_{pp}}$ is below `step_tol`
@@ -47,6 +53,14 @@ pub trait Criterion {
     fn evaluate(&self, alpha: &[f64], hessian: bool) -> super::exact::Evaluation;
     /// The scale $J_\text{scale}$ of the stopping rules.
     fn scale(&self) -> f64;
+    /// The floor of parameter $p$ at $\alpha$, if it has one: a value just inside an open
+    /// lower bound ($J = +\infty$ at and below the bound). A record's likelihood has one
+    /// for $2\zeta\omega > 0$, as its minimum may lie beyond the stability boundary;
+    /// Newton–Raphson then holds the parameter on the floor and goes on minimising over
+    /// the others. The floor must be positive where the bound is 0.
+    fn floor(&self, _alpha: &[f64], _p: usize) -> Option<f64> {
+        None
+    }
     /// $\partial J/\partial\alpha_p$ and $\partial^2J/\partial\alpha_p^2$ alone (Step 1); by default
     /// from the full evaluation.
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
@@ -188,6 +202,10 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
     }
     // Step 2: Newton–Raphson on the whole vector.
     let n = alpha.len();
+    // Bounded parameters stay on or above their floor; one within twice its floor whose
+    // gradient points out of the domain is held there, and the Newton step is taken over
+    // the others (active set; Bertsekas 1982, projected Newton).
+    let floors = |a: &[f64]| -> Vec<Option<f64>> { (0..n).map(|p| lik.floor(a, p)).collect() };
     let mut value = lik.value(&alpha);
     let mut prev_step = f64::INFINITY;
     let mut last_change = f64::INFINITY;
@@ -195,24 +213,47 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
         let ev = lik.evaluate(&alpha, true);
         let h = ev.hessian.expect("requested");
         let g = &ev.gradient;
+        let floor = floors(&alpha);
+        let on_floor = |p: usize| floor[p].is_some_and(|lo| alpha[p] <= 2.0 * lo);
         let scale: Vec<f64> = (0..n).map(|p| h[(p, p)].abs().sqrt().max(f64::MIN_POSITIVE)).collect();
-        let scaled_grad = (0..n).map(|p| g[p].abs() / scale[p]).fold(0.0, f64::max);
-        // Newton direction with Levenberg regularisation if needed.
-        let mut lambda = 0.0;
-        let step = loop {
-            let hr = Mat::<f64>::from_fn(n, n, |i, j| {
-                h[(i, j)] + if i == j { lambda * h[(i, i)].abs() } else { 0.0 }
-            });
-            match spd_inverse(&hr) {
-                Ok((inv, _)) => {
-                    break (0..n)
-                        .map(|i| -(0..n).map(|j| inv[(i, j)] * g[j]).sum::<f64>())
-                        .collect::<Vec<f64>>();
+        // Newton direction over the parameters not held, with Levenberg regularisation if
+        // needed; a held parameter moves onto its floor.
+        let newton = |held: &[bool]| -> Result<Vec<f64>, IdentError> {
+            let mut lambda = 0.0;
+            loop {
+                let hr = Mat::<f64>::from_fn(n, n, |i, j| {
+                    if held[i] || held[j] {
+                        if i == j { 1.0 } else { 0.0 }
+                    } else {
+                        h[(i, j)] + if i == j { lambda * h[(i, i)].abs() } else { 0.0 }
+                    }
+                });
+                match spd_inverse(&hr) {
+                    Ok((inv, _)) => {
+                        return Ok((0..n)
+                            .map(|i| match floor[i] {
+                                Some(lo) if held[i] => lo - alpha[i],
+                                _ => -(0..n).filter(|&j| !held[j]).map(|j| inv[(i, j)] * g[j]).sum::<f64>(),
+                            })
+                            .collect());
+                    }
+                    Err(_) if lambda < 1e8 => lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 },
+                    Err(e) => return Err(e),
                 }
-                Err(_) if lambda < 1e8 => lambda = if lambda == 0.0 { 1e-6 } else { lambda * 10.0 },
-                Err(e) => return Err(e),
             }
         };
+        // Held: on the floor with the gradient pointing out (a positive multiplier), and
+        // then any other on its floor that the step would take out (blocking at t = 0).
+        let mut held: Vec<bool> = (0..n).map(|p| on_floor(p) && g[p] > 0.0).collect();
+        let mut step = newton(&held)?;
+        while let Some(p) = (0..n).find(|&p| !held[p] && on_floor(p) && step[p] < 0.0) {
+            held[p] = true;
+            step = newton(&held)?;
+        }
+        let scaled_grad = (0..n)
+            .filter(|&p| !held[p])
+            .map(|p| g[p].abs() / scale[p])
+            .fold(0.0, f64::max);
         // Converged when every Hessian-scaled step is below `step_tol` of √J_scale (the step
         // then changes J by less than step_tol²·J_scale; at the minimum the step computed from
         // a rounding-level gradient is O(u)·√J_scale).
@@ -239,11 +280,24 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
             );
         }
         prev_step = scaled_step;
-        // Backtracking: accept the first step that decreases J (or the full step at equal J).
-        let mut t = 1.0;
+        // Backtracking: accept the first step that decreases J (or the full step at equal J),
+        // starting from the full step or, if shorter, the step onto the first floor met
+        // (the direction is kept, not bent along the bound).
+        let mut t = (0..n)
+            .filter_map(|p| match floor[p] {
+                Some(lo) if !held[p] && step[p] < 0.0 => Some((lo - alpha[p]) / step[p]),
+                _ => None,
+            })
+            .fold(1.0, f64::min)
+            .max(0.0);
         let mut accepted = false;
         for _ in 0..30 {
-            let trial: Vec<f64> = (0..n).map(|p| alpha[p] + t * step[p]).collect();
+            let mut trial: Vec<f64> = (0..n).map(|p| alpha[p] + t * step[p]).collect();
+            for (x, lo) in trial.iter_mut().zip(&floor) {
+                if let Some(lo) = lo {
+                    *x = x.max(*lo);
+                }
+            }
             let v = lik.value(&trial);
             // A full step that leaves J unchanged is taken (the quadratic end game at the
             // rounding level of J); a shortened step must decrease J, or nothing moves but
@@ -320,4 +374,91 @@ fn finish<C: Criterion + ?Sized>(
         scaled_gradient,
         history,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ident::exact::Evaluation;
+
+    /// $J = \tfrac12 (\alpha - c)^T H (\alpha - c)$ on $\alpha_1 > 0$, with $c_1 < 0$: the
+    /// minimum lies past the bound, as a damping estimate's can.
+    struct Quadratic {
+        h: [[f64; 2]; 2],
+        c: [f64; 2],
+        floor: f64,
+    }
+
+    impl Criterion for Quadratic {
+        fn n_params(&self) -> usize {
+            2
+        }
+        fn is_frequency(&self, _p: usize) -> bool {
+            false
+        }
+        fn value(&self, a: &[f64]) -> f64 {
+            self.evaluate(a, false).value
+        }
+        fn evaluate(&self, a: &[f64], hessian: bool) -> Evaluation {
+            if a[1] <= 0.0 {
+                return Evaluation {
+                    value: f64::INFINITY,
+                    gradient: vec![0.0; 2],
+                    hessian: hessian.then(|| Mat::identity(2, 2)),
+                };
+            }
+            let d = [a[0] - self.c[0], a[1] - self.c[1]];
+            let g: Vec<f64> = (0..2).map(|i| self.h[i][0] * d[0] + self.h[i][1] * d[1]).collect();
+            Evaluation {
+                value: 0.5 * (d[0] * g[0] + d[1] * g[1]),
+                gradient: g,
+                hessian: hessian.then(|| Mat::from_fn(2, 2, |i, j| self.h[i][j])),
+            }
+        }
+        fn scale(&self) -> f64 {
+            1.0
+        }
+        fn floor(&self, _a: &[f64], p: usize) -> Option<f64> {
+            (p == 1).then_some(self.floor)
+        }
+    }
+
+    /// The bounded minimum: $\alpha_1$ on its floor $f$ and $\alpha_0 = c_0 - (H_{01}/H_{00})
+    /// (f - c_1)$, to rounding ($10\,u$ relative), from starts on either side of the
+    /// unconstrained valley (with no floor, the steps are halved towards the bound and stop
+    /// short of it: this test then fails).
+    #[test]
+    fn a_minimum_past_the_bound_is_held_on_the_floor_and_the_rest_minimised() {
+        let q = Quadratic {
+            h: [[2.0, 1.2], [1.2, 1.0]],
+            c: [1.0, -0.5],
+            floor: 1e-9,
+        };
+        let expect = q.c[0] - q.h[0][1] / q.h[0][0] * (q.floor - q.c[1]);
+        for start in [[3.0, 2.0], [-2.0, 0.5], [0.2, 1e-6]] {
+            let m = two_step(&q, &start, &MinimizeOptions::default()).unwrap();
+            assert_eq!(m.alpha[1], q.floor, "start {start:?}");
+            assert!(
+                (m.alpha[0] - expect).abs() <= 10.0 * f64::EPSILON * expect.abs(),
+                "start {start:?}: {} against {expect}",
+                m.alpha[0]
+            );
+            // The multiplier is positive: J rises into the domain.
+            assert!(q.evaluate(&m.alpha, false).gradient[1] > 0.0);
+        }
+    }
+
+    /// Without a binding bound the floor changes nothing: the unconstrained minimum.
+    #[test]
+    fn an_interior_minimum_is_unaffected_by_the_floor() {
+        let q = Quadratic {
+            h: [[2.0, 1.2], [1.2, 1.0]],
+            c: [1.0, 0.5],
+            floor: 1e-9,
+        };
+        let m = two_step(&q, &[3.0, 2.0], &MinimizeOptions::default()).unwrap();
+        for p in 0..2 {
+            assert!((m.alpha[p] - q.c[p]).abs() <= 10.0 * f64::EPSILON, "{:?}", m.alpha);
+        }
+    }
 }

@@ -744,6 +744,15 @@ impl Criterion for DataCriterion<'_> {
     fn scale(&self) -> f64 {
         self.misfit_factor / self.n() as f64
     }
+    /// $2\zeta\omega > 0$ ([`Layout::in_domain`]): the floor $\zeta = 10^{-9}$, i.e.
+    /// $2\cdot10^{-9}\omega$.
+    fn floor(&self, alpha: &[f64], p: usize) -> Option<f64> {
+        let Slot::A1(k) = self.layout.slots[p] else {
+            return None;
+        };
+        let a0 = self.layout.values(alpha)[k].a0;
+        (a0 > 0.0).then(|| 2e-9 * a0.sqrt())
+    }
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
         if !self.layout.in_domain(alpha) {
             return (0.0, 0.0);
