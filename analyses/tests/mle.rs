@@ -49,8 +49,38 @@ fn gradients_are_exact() {
         (OutputKind::Rate, false, Filter::None),
         (OutputKind::Acceleration, false, Filter::None),
         (OutputKind::Position, true, Filter::None),
-        (OutputKind::Position, false, Filter::Kalman { w0: 4e-4 }),
-        (OutputKind::Rate, true, Filter::Kalman { w0: 4e-4 }),
+        (
+            OutputKind::Position,
+            false,
+            Filter::Kalman {
+                w0: 4e-4,
+                from_rest: false,
+            },
+        ),
+        (
+            OutputKind::Rate,
+            true,
+            Filter::Kalman {
+                w0: 4e-4,
+                from_rest: false,
+            },
+        ),
+        (
+            OutputKind::Position,
+            false,
+            Filter::Kalman {
+                w0: 4e-4,
+                from_rest: true,
+            },
+        ),
+        (
+            OutputKind::Rate,
+            true,
+            Filter::Kalman {
+                w0: 4e-4,
+                from_rest: true,
+            },
+        ),
     ] {
         let mut spec = SyntheticSpec::new(3, 2, 2).seed(5);
         spec.output_kind = kind;
@@ -125,11 +155,19 @@ fn the_filter_with_no_process_noise_is_output_error() {
         .evaluate_full(&a)
         .unwrap()
         .ev;
-    let kf = DataCriterion::new(lay, &exp, r, Filter::Kalman { w0: 0.0 })
-        .unwrap()
-        .evaluate_full(&a)
-        .unwrap()
-        .ev;
+    let kf = DataCriterion::new(
+        lay,
+        &exp,
+        r,
+        Filter::Kalman {
+            w0: 0.0,
+            from_rest: true,
+        },
+    )
+    .unwrap()
+    .evaluate_full(&a)
+    .unwrap()
+    .ev;
     assert!(
         (oe.value - kf.value).abs() <= 1e-10 * oe.value.abs(),
         "{} vs {}",
@@ -182,7 +220,23 @@ fn noise_free_records_give_the_truth() {
     };
     let exp = simulate(&truth, &d).unwrap();
     let start = perturbed(&truth, 0.003, 0.2, 0.1);
-    for (filter, r0) in [(Filter::None, None), (Filter::Kalman { w0: 4e-14 }, Some(1e-20))] {
+    for (filter, r0) in [
+        (Filter::None, None),
+        (
+            Filter::Kalman {
+                w0: 4e-14,
+                from_rest: false,
+            },
+            Some(1e-20),
+        ),
+        (
+            Filter::Kalman {
+                w0: 4e-14,
+                from_rest: true,
+            },
+            Some(1e-20),
+        ),
+    ] {
         let opts = IdentifyOptions {
             filter,
             r0,
@@ -413,7 +467,10 @@ fn rigid_body_coefficients_from_a_noise_free_record() {
         let e = max_rel_error(&oe.estimate, &tv);
         assert!(e < 1e-6, "{ts:?}/{out:?} output error: {e:e}");
         let kal = IdentifyOptions {
-            filter: Filter::Kalman { w0: 1e-12 * design.u0 },
+            filter: Filter::Kalman {
+                w0: 1e-12 * design.u0,
+                from_rest: true,
+            },
             r0: Some(1e-20),
             ..IdentifyOptions::output_error()
         };
@@ -470,4 +527,70 @@ fn the_finite_record_information_is_the_mean_record_information() {
         );
     }
     eprintln!("largest deviation {worst:.2} SE");
+}
+
+/// The filter from rest (`Filter::Kalman { from_rest: true }`) is the time-varying Kalman
+/// filter from x̂₀ = 0, P₀ = 0 for the whole record: equal to a plain scalar recursion
+/// written here independently (SISO, one mode, position: S_k = c²P₁₁ + R_d,
+/// K_k = AP_kcᵀ/S_k, P_{k+1} = AP_kAᵀ + BW_dBᵀ − K_kS_kK_kᵀ) to 1e-13 of |I| (rounding of a
+/// 60 000-term sum), at the truth and off it. It differs from the steady-state filter's
+/// value (the record, the roll axis with W = 0.01 U₁, 300 s, has a covariance still
+/// 1.4e-4 from its steady state at the end). Its gradient is checked in
+/// `gradients_are_exact`.
+#[test]
+fn the_filter_from_rest_is_the_time_varying_filter() {
+    use acoss_analyses::mle::criterion::sample_with_sensitivities;
+    use acoss_analyses::studies::records::roll_axis;
+    let base = ModalModel::from_toml_str(acoss_assets::ACOSS2_BASELINE.text).unwrap();
+    let truth = roll_axis(&base);
+    let start = truth.with_modes(&[9]);
+    let (b, c) = (start.modes[0].b[0], start.modes[0].c[0]);
+    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+    let exp = simulate(&truth, &design).unwrap();
+    let (w0, dt) = (0.01 * design.u0, exp.sample_time_s);
+    let (wd, rd) = (w0 / dt, design.r0 / dt);
+    let plain = |w: f64, z: f64| {
+        let s = sample_with_sensitivities(w * w, 2.0 * z * w, dt).unwrap();
+        let (a, bb) = (s.a, [s.b[0] * b, s.b[1] * b]);
+        let (mut p, mut x, mut sum) = ([[0.0f64; 2]; 2], [0.0f64; 2], 0.0);
+        for k in 0..exp.n_samples() {
+            let e = exp.y[k] - c * x[0];
+            let sk = c * c * p[0][0] + rd;
+            let kk = [
+                (a[0][0] * p[0][0] + a[0][1] * p[1][0]) * c / sk,
+                (a[1][0] * p[0][0] + a[1][1] * p[1][0]) * c / sk,
+            ];
+            sum += 0.5 * sk.ln() + 0.5 * e * e / sk;
+            let u = exp.u[k];
+            x = [
+                a[0][0] * x[0] + a[0][1] * x[1] + bb[0] * u + kk[0] * e,
+                a[1][0] * x[0] + a[1][1] * x[1] + bb[1] * u + kk[1] * e,
+            ];
+            let mut pn = [[0.0; 2]; 2];
+            for i in 0..2 {
+                for j in 0..2 {
+                    let apa: f64 = (0..2)
+                        .map(|l| (0..2).map(|m| a[i][l] * p[l][m] * a[j][m]).sum::<f64>())
+                        .sum();
+                    pn[i][j] = apa + bb[i] * bb[j] * wd - kk[i] * sk * kk[j];
+                }
+            }
+            p = pn;
+        }
+        sum / exp.n_samples() as f64
+    };
+    let free = [FreeKind::Omega2, FreeKind::TwoZetaOmega];
+    let lay = Layout::new(&start, Some(&free), None).unwrap();
+    let crit = |from_rest| DataCriterion::new(lay.clone(), &exp, vec![rd], Filter::Kalman { w0, from_rest }).unwrap();
+    let (rest, steady) = (crit(true), crit(false));
+    for (w, z) in [(1.9936, 0.005), (1.99, 0.008), (2.0, 0.002)] {
+        let a = [w * w, 2.0 * z * w];
+        let (x, y) = (rest.value_at(&a), plain(w, z));
+        assert!((x - y).abs() <= 1e-13 * y.abs(), "ω {w}, ζ {z}: {x} against {y}");
+        let s = steady.value_at(&a);
+        assert!(
+            (x - s).abs() > 1e-6 * y.abs(),
+            "ω {w}, ζ {z}: from rest {x}, steady {s}"
+        );
+    }
 }

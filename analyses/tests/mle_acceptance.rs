@@ -19,22 +19,32 @@ fn advanced() -> ModalModel {
 /// expected-likelihood minimum of Fig. 4-6 (no filter) and Fig. 4-5 (filter), in standard
 /// errors of the mean (a correct estimator is within 3 SE with probability 0.997).
 ///
-/// Observed (seeds 1..50): no filter −1.02 (ω), −0.86 (ζ); filter −1.28 (ω), −3.70 (ζ).
-/// The filter's ζ at 300 s misses the 3-SE bound: 5 of the 50 runs end on the stability
-/// boundary ζ̂ → 0 (the record's minimum lies beyond it) and the spread (std ζ̂ ≈ 50 % of
-/// ζ) is far wider than I*'s curvature predicts (the residual holds six unmodelled
-/// modes): the 300 s estimator is not yet in its asymptotic regime. On 1200 s records
-/// (the same seeds) no run reaches the boundary, std ζ̂ falls to 19 % of ζ and the mean is
-/// −0.35 SE from the minimum. The boundary runs are the records' own minima (next test),
-/// so it is the estimator, not the search. The test asserts 3 SE for the three 300 s means
-/// that hold and for both 1200 s means, and bounds the 300 s filter ζ at 5 SE.
+/// The records start at rest, so the filter is the exact one for them: time-varying from
+/// P₀ = 0 until it is the steady-state filter (`Filter::Kalman { from_rest: true }`). For
+/// comparison the steady-state filter from the first sample is run too.
+///
+/// Observed (seeds 1..50), (mean − minimum)/SE for ω, ζ:
+/// - no filter, 300 s: −1.02, −0.86 (4 runs at ζ̂ → 0);
+/// - filter from rest, 300 s: −1.09, −2.21 (4 at ζ̂ → 0);
+/// - steady-state filter, 300 s: −1.28, −3.70 (5 at ζ̂ → 0). It misses 3 SE: the filter's
+///   covariance takes the whole 300 s record to grow to its steady state (after 300 s it
+///   is still 1.4e-4 relative from it: the mode's 1/ζω is 100 s and the process noise is
+///   weak), so the steady-state filter under-weights the start of a record from rest. The
+///   boundary runs are the records' own minima (next test): it is the likelihood, not the
+///   search;
+/// - steady-state filter, 1200 s: −2.03, −0.35 (none at the boundary): on a long record
+///   the start matters less (measured −1.87, −0.02 with the filter from rest there).
+///
+/// The spread (std ζ̂ ≈ 50 % of ζ at 300 s) is far wider than I*'s curvature predicts
+/// (the residual holds six unmodelled modes), so the test is on the means. It asserts
+/// 3 SE for everything except the steady-state filter's ζ, bounded at 5 SE.
 #[test]
 fn roll_axis_means_equal_the_expected_likelihood_minima() {
     let (_, checks) = monte_carlo_roll(&baseline(), 50, 1, &|| {}).unwrap();
-    assert_eq!(checks.len(), 3);
-    let (oe, kf, long) = (&checks[0], &checks[1], &checks[2]);
-    assert_eq!((oe.runs, kf.runs, long.runs), (50, 50, 50));
-    for (c, bound_zeta) in [(oe, 3.0), (kf, 5.0), (long, 3.0)] {
+    assert_eq!(checks.len(), 4);
+    let (oe, kf, steady, long) = (&checks[0], &checks[1], &checks[2], &checks[3]);
+    assert_eq!((oe.runs, kf.runs, steady.runs, long.runs), (50, 50, 50, 50));
+    for (c, bound_zeta) in [(oe, 3.0), (kf, 3.0), (steady, 5.0), (long, 3.0)] {
         eprintln!(
             "{}: {:?}, {} at the boundary",
             c.filter, c.deviation_in_se, c.at_boundary
@@ -59,14 +69,13 @@ fn roll_axis_means_equal_the_expected_likelihood_minima() {
 }
 
 /// The runs of the roll-axis Monte Carlo whose damping ends on the stability boundary
-/// (filter, 300 s: seeds 3, 23, 25, 37, 40 of 1..50) are the record's own maximum-
+/// (steady-state filter, 300 s: seeds 3, 23, 25, 37, 40 of 1..50) are the record's own maximum-
 /// likelihood estimates, not a failure of the search: on a grid over ω 1.85 … 2.20 rad/s
 /// (0.0025 apart) and ζ 0 … 0.03 no point has a lower I (observed: the grid minimum is
 /// 0.002 … 0.84 above, N·ΔI), and the truth (ω = 1.9936, ζ = 0.005) is 50–150 above (N·ΔI, a
 /// log-likelihood ratio; a correct model and a 2-parameter estimate would make it ≈ 1).
-/// With the residual holding six unmodelled modes, 300 s records are too short for the
-/// filter's damping estimate to be near its asymptotic law; that is why its mean misses
-/// the I* minimum (above). Also a check of the active-set Newton step: with the damping
+/// The cause of the steady-state filter's low mean is its likelihood, which under-weights
+/// the start of a record from rest (above). Also a check of the active-set Newton step: with the damping
 /// held on its floor the frequency is still minimised (before it, seed 40 stopped 3.1
 /// N·ΔI above the grid minimum).
 #[test]
@@ -86,6 +95,7 @@ fn boundary_runs_are_the_records_own_minima() {
     let opts = IdentifyOptions {
         filter: Filter::Kalman {
             w0: KalmanSetup::report().w0_filter,
+            from_rest: false,
         },
         r0: Some(design.r0),
         free: Some(free.clone()),
@@ -326,7 +336,7 @@ fn convergence_on_one_mode_records_with_the_frequency_search() {
     let w0 = KalmanSetup::report().w0_filter;
     for seed in [1, 3] {
         let exp = simulate(&truth, &Design { seed, ..design.clone() }).unwrap();
-        for filter in [Filter::None, Filter::Kalman { w0 }] {
+        for filter in [Filter::None, Filter::Kalman { w0, from_rest: false }] {
             let plain = IdentifyOptions {
                 filter,
                 r0: Some(design.r0),

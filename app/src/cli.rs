@@ -139,6 +139,10 @@ pub enum FilterArg {
     None,
     /// Steady-state Kalman filter (innovations, Section 4).
     Kalman,
+    /// Kalman filter started from the known rest state (P₀ = 0), time-varying until it is
+    /// the steady-state filter: the exact likelihood of a record that starts at rest, as
+    /// `acoss simulate` writes them (for a record that does not, use `kalman`).
+    KalmanFromRest,
 }
 
 /// Procedure of `acoss identify`.

@@ -216,6 +216,19 @@ fn bad_inputs_exit_2_naming_what_is_wrong_and_write_nothing() {
         ),
         (
             vec![
+                "identify",
+                &good,
+                "--model",
+                &roll,
+                "--filter",
+                "kalman-from-rest",
+                "--out",
+                o,
+            ],
+            "--w0",
+        ),
+        (
+            vec![
                 "identify", &good, "--model", &roll, "--filter", "kalman", "--w0", "1e-3", "--out", o,
             ],
             "--r0",

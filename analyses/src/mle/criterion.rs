@@ -46,11 +46,15 @@ use faer::linalg::solvers::DenseSolveCore;
 pub enum Filter {
     /// No filter: output error (the report's Section 5 simplification).
     None,
-    /// Steady-state Kalman filter assuming white process noise of intensity `w0` at the
-    /// actuators ($W_d = (w_0/T)I$).
+    /// Kalman filter assuming white process noise of intensity `w0` at the actuators
+    /// ($W_d = (w_0/T)I$): the steady-state filter, or with `from_rest` the time-varying
+    /// filter from the known rest state until it reaches the steady state (the exact
+    /// likelihood of a record that starts at rest, as simulated records do).
     Kalman {
         /// Process-noise intensity the filter assumes.
         w0: f64,
+        /// Start from $\hat x_0 = 0$, $P_0 = 0$ (the record starts at rest).
+        from_rest: bool,
     },
 }
 
@@ -136,7 +140,7 @@ impl<'a> DataCriterion<'a> {
                 "the measurement-noise variance must be finite and > 0",
             ));
         }
-        if let Filter::Kalman { w0 } = filter
+        if let Filter::Kalman { w0, .. } = filter
             && !(w0.is_finite() && w0 >= 0.0)
         {
             return Err(MleError::option("w0", w0, "must be finite and ≥ 0"));
@@ -475,8 +479,20 @@ impl<'a> DataCriterion<'a> {
 
     /// The Kalman-filter likelihood (value only, or with gradient and Hessian) and the
     /// innovations.
+    ///
+    /// With `from_rest` the filter starts from the record's known rest state ($\hat x_0 =
+    /// 0$, $P_0 = 0$) and is time-varying,
+    /// $S_k = CP_kC^T + R_d$, $L_k = AP_kC^TS_k^{-1}$,
+    /// $P_{k+1} = AP_kA^T + BW_dB^T - L_kS_kL_k^T$, with the derivatives $\partial P_k$,
+    /// $\partial S_k$, $\partial L_k$ carried alongside, until $P_k$ and every
+    /// $\partial P_k$ equal the steady state's to $10^{-12}$ relative; from there on it is
+    /// the steady-state filter (the report's (4-6)..(4-12)). This is the exact likelihood of
+    /// a record that starts at rest. Without it the steady-state filter runs from the first
+    /// sample, which under-weights the start of such a record (its innovations are divided
+    /// by $S$, larger than their variance until the covariance has grown) and corrects the
+    /// state there with the steady-state gain.
     fn kalman(&self, alpha: &[f64], derivatives: bool) -> Result<(DataEvaluation, Vec<f64>), MleError> {
-        let Filter::Kalman { w0 } = self.filter else {
+        let Filter::Kalman { w0, from_rest } = self.filter else {
             unreachable!("kalman() with the output-error criterion")
         };
         let v = self.layout.values(alpha);
@@ -487,15 +503,15 @@ impl<'a> DataCriterion<'a> {
         let rd = Mat::<f64>::from_fn(no, no, |i, j| if i == j { self.r_d[i] } else { 0.0 });
         let kf = kalman_steady(&a, &b, &c, &wd, &rd)?;
         let (p, s, l, abar) = (&kf.sigma, &kf.s, &kf.predictor_gain, &kf.closed_loop);
-        let llt = s
-            .llt(faer::Side::Lower)
-            .map_err(|_| MleError::InvalidModel("the innovation covariance S is not positive definite".into()))?;
+        let not_pd = || MleError::InvalidModel("the innovation covariance S is not positive definite".into());
+        let llt = s.llt(faer::Side::Lower).map_err(|_| not_pd())?;
         let sinv = llt.inverse();
         let log_det: f64 = (0..no).map(|i| llt.L()[(i, i)].ln()).sum();
         let np = if derivatives { derivs.len() } else { 0 };
-        // Filter derivatives.
+        // Filter derivatives (steady state).
         let mut ds = Vec::with_capacity(np);
         let mut dl = Vec::with_capacity(np);
+        let mut dps = Vec::with_capacity(np);
         for [da, db, dc, _] in derivs.iter().take(np) {
             let dabar = da - l * dc;
             let m = &dabar * p * abar.transpose()
@@ -507,20 +523,45 @@ impl<'a> DataCriterion<'a> {
             let dlp = (da * p * c.transpose() + &a * &dp * c.transpose() + &a * p * dc.transpose() - l * &dsp) * &sinv;
             ds.push(dsp);
             dl.push(dlp);
+            dps.push(dp);
         }
+        let tr = |m: &Mat<f64>| (0..m.nrows()).map(|i| m[(i, i)]).sum::<f64>();
+        // Time-varying start (from rest): P_k, ∂P_k (row-major buffers) and the sums of its
+        // steps; the gains of the current step in row-major form either way.
+        let mut tv = from_rest.then(|| TvFilter::new(&a, &b, &c, &derivs[..np], w0 / t, &self.r_d));
+        let (p_ss, dp_ss): (Vec<f64>, Vec<Vec<f64>>) = (row_major(p), dps.iter().map(row_major).collect());
+        let mut n_tr = 0usize;
+        let mut value_tr = 0.0;
+        let mut grad_tr = vec![0.0; np];
+        let mut hess_tr = Mat::<f64>::zeros(np, np);
         let mut xh = vec![0.0; ns];
         let mut xi = vec![vec![0.0; ns]; np];
         let mut de = vec![vec![0.0; no]; np];
         let mut innov = Vec::with_capacity(n * no);
         let mut e = vec![0.0; no];
+        let mut se = vec![0.0; no];
         let mut ee = Mat::<f64>::zeros(no, no);
+        let mut ee_rest = Mat::<f64>::zeros(no, no);
         let mut g1 = vec![0.0; np];
         let mut hgn = Mat::<f64>::zeros(np, np);
         let mut sde = vec![vec![0.0; no]; np];
         let mut xn = vec![0.0; ns];
+        let steady = Gains {
+            l: row_major(l),
+            sinv: row_major(&sinv),
+            dl: dl.iter().map(row_major).collect(),
+            ds: ds.iter().map(row_major).collect(),
+            sds: ds.iter().map(|x| row_major(&(&sinv * x))).collect(),
+            log_det_half: log_det,
+        };
         for k in 0..n {
             let uk = &self.exp.u[k * ni..(k + 1) * ni];
             let yk = &self.exp.y[k * no..(k + 1) * no];
+            if let Some(f) = tv.as_mut() {
+                f.gains().map_err(|_| not_pd())?;
+            }
+            let gk = tv.as_ref().map_or(&steady, |f| &f.g);
+            let transient = tv.is_some();
             for r in 0..no {
                 let mut x = yk[r];
                 for j in 0..ns {
@@ -535,11 +576,20 @@ impl<'a> DataCriterion<'a> {
             for r in 0..no {
                 for q in 0..no {
                     ee[(r, q)] += e[r] * e[q];
+                    if !transient {
+                        ee_rest[(r, q)] += e[r] * e[q];
+                    }
                 }
+            }
+            if transient {
+                for (r, x) in se.iter_mut().enumerate() {
+                    *x = (0..no).map(|q| gk.sinv[r * no + q] * e[q]).sum();
+                }
+                value_tr += gk.log_det_half + 0.5 * se.iter().zip(&e).map(|(x, y)| x * y).sum::<f64>();
             }
             if np > 0 {
                 // ∂e = −C ξ − dC x̂ − dD u
-                for (pi, [_, _, dc, dd]) in derivs.iter().enumerate() {
+                for (pi, [_, _, dc, dd]) in derivs.iter().enumerate().take(np) {
                     for r in 0..no {
                         let mut x = 0.0;
                         for j in 0..ns {
@@ -550,18 +600,38 @@ impl<'a> DataCriterion<'a> {
                         }
                         de[pi][r] = x;
                     }
-                    for r in 0..no {
-                        sde[pi][r] = (0..no).map(|q| sinv[(r, q)] * de[pi][q]).sum();
+                    for (r, x) in sde[pi].iter_mut().enumerate() {
+                        *x = (0..no).map(|q| gk.sinv[r * no + q] * de[pi][q]).sum();
                     }
-                    g1[pi] += (0..no).map(|r| sde[pi][r] * e[r]).sum::<f64>();
+                    let g = (0..no).map(|r| sde[pi][r] * e[r]).sum::<f64>();
+                    if transient {
+                        // ½ tr(S⁻¹∂S) + eᵀS⁻¹∂e − ½ (S⁻¹e)ᵀ ∂S (S⁻¹e)
+                        let dsp = &gk.ds[pi];
+                        let quad: f64 = (0..no)
+                            .map(|r| se[r] * (0..no).map(|q| dsp[r * no + q] * se[q]).sum::<f64>())
+                            .sum();
+                        let trace: f64 = (0..no).map(|r| gk.sds[pi][r * no + r]).sum();
+                        grad_tr[pi] += 0.5 * trace + g - 0.5 * quad;
+                    } else {
+                        g1[pi] += g;
+                    }
                 }
                 for p1 in 0..np {
                     for p2 in p1..np {
-                        hgn[(p1, p2)] += (0..no).map(|r| sde[p1][r] * de[p2][r]).sum::<f64>();
+                        let x = (0..no).map(|r| sde[p1][r] * de[p2][r]).sum::<f64>();
+                        if transient {
+                            let (x1, x2) = (&gk.sds[p1], &gk.sds[p2]);
+                            let t12: f64 = (0..no)
+                                .map(|i| (0..no).map(|j| x1[i * no + j] * x2[j * no + i]).sum::<f64>())
+                                .sum();
+                            hess_tr[(p1, p2)] += x + 0.5 * t12;
+                        } else {
+                            hgn[(p1, p2)] += x;
+                        }
                     }
                 }
                 // ξ' = A ξ + dA x̂ + dB u + dL e + L ∂e
-                for (pi, [da, db, _, _]) in derivs.iter().enumerate() {
+                for (pi, [da, db, _, _]) in derivs.iter().enumerate().take(np) {
                     for r in 0..ns {
                         let mut x = 0.0;
                         for j in 0..ns {
@@ -571,7 +641,7 @@ impl<'a> DataCriterion<'a> {
                             x += db[(r, j)] * uk[j];
                         }
                         for j in 0..no {
-                            x += dl[pi][(r, j)] * e[j] + l[(r, j)] * de[pi][j];
+                            x += gk.dl[pi][r * no + j] * e[j] + gk.l[r * no + j] * de[pi][j];
                         }
                         xn[r] = x;
                     }
@@ -586,28 +656,36 @@ impl<'a> DataCriterion<'a> {
                 for j in 0..ni {
                     x += b[(r, j)] * uk[j];
                 }
-                for j in 0..no {
-                    x += l[(r, j)] * e[j];
+                for (j, ej) in e.iter().enumerate() {
+                    x += gk.l[r * no + j] * ej;
                 }
                 xn[r] = x;
             }
             xh.copy_from_slice(&xn);
+            if let Some(f) = tv.as_mut() {
+                n_tr += 1;
+                f.advance();
+                if f.settled(&p_ss, &dp_ss, 1e-12) {
+                    tv = None;
+                }
+            }
         }
         let nf = n as f64;
-        let ee = ee * (1.0 / nf);
-        let tr = |m: &Mat<f64>| (0..m.nrows()).map(|i| m[(i, i)]).sum::<f64>();
-        let value = log_det + 0.5 * tr(&(&sinv * &ee));
+        let n_ss = (n - n_tr) as f64;
+        let value = (value_tr + n_ss * log_det + 0.5 * tr(&(&sinv * &ee_rest))) / nf;
         let mut gradient = vec![0.0; np];
         let mut h = Mat::<f64>::zeros(np, np);
         let sds: Vec<Mat<f64>> = ds.iter().map(|x| &sinv * x).collect();
         for p1 in 0..np {
-            gradient[p1] = 0.5 * tr(&sds[p1]) + g1[p1] / nf - 0.5 * tr(&(&sds[p1] * &sinv * &ee));
+            gradient[p1] =
+                (grad_tr[p1] + n_ss * 0.5 * tr(&sds[p1]) + g1[p1] - 0.5 * tr(&(&sds[p1] * &sinv * &ee_rest))) / nf;
             for p2 in p1..np {
-                let x = hgn[(p1, p2)] / nf + 0.5 * tr(&(&sds[p1] * &sds[p2]));
+                let x = (hess_tr[(p1, p2)] + hgn[(p1, p2)] + n_ss * 0.5 * tr(&(&sds[p1] * &sds[p2]))) / nf;
                 h[(p1, p2)] = x;
                 h[(p2, p1)] = x;
             }
         }
+        let ee = ee * (1.0 / nf);
         let residual_var = (0..no).map(|j| ee[(j, j)]).collect();
         Ok((
             DataEvaluation {
@@ -707,6 +785,245 @@ impl<'a> DataCriterion<'a> {
                 .ok()
                 .filter(|x| x.is_finite())
                 .unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
+/// `m` as a row-major vector.
+fn row_major(m: &Mat<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
+}
+
+/// `out` = `a` (n×k) · `b` (k×m), or · `b`ᵀ with `b` given m×k when `tb`; row-major.
+fn mul(out: &mut [f64], a: &[f64], b: &[f64], (n, k, m): (usize, usize, usize), tb: bool) {
+    for i in 0..n {
+        for j in 0..m {
+            let mut x = 0.0;
+            for l in 0..k {
+                x += a[i * k + l] * if tb { b[j * k + l] } else { b[l * m + j] };
+            }
+            out[i * m + j] = x;
+        }
+    }
+}
+
+/// The gains of one step of the filter, row-major: $L$ (n_s×n_o), $S^{-1}$, $\partial L$,
+/// $\partial S$, $S^{-1}\partial S$ and $\tfrac12\log\det S$.
+#[derive(Debug, Clone)]
+struct Gains {
+    l: Vec<f64>,
+    sinv: Vec<f64>,
+    dl: Vec<Vec<f64>>,
+    ds: Vec<Vec<f64>>,
+    sds: Vec<Vec<f64>>,
+    log_det_half: f64,
+}
+
+/// The time-varying Kalman filter from $P_0 = 0$ and its parameter derivatives, in
+/// row-major buffers (no allocation per step): [`Self::gains`] for the current $P_k$,
+/// then [`Self::advance`] to $P_{k+1}$.
+struct TvFilter {
+    dims: (usize, usize, usize),
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: Vec<[Vec<f64>; 3]>,
+    w: f64,
+    rd: Vec<f64>,
+    p: Vec<f64>,
+    dp: Vec<Vec<f64>>,
+    g: Gains,
+    s: Vec<f64>,
+    apct: Vec<f64>,
+    scratch: [Vec<f64>; 7],
+    m: [Vec<f64>; 6],
+}
+
+impl TvFilter {
+    fn new(a: &Mat<f64>, b: &Mat<f64>, c: &Mat<f64>, derivs: &[[Mat<f64>; 4]], w: f64, rd: &[f64]) -> Self {
+        let (ns, ni, no) = (a.nrows(), b.ncols(), c.nrows());
+        let np = derivs.len();
+        let big = ns.max(no).max(ni).pow(2);
+        TvFilter {
+            dims: (ns, ni, no),
+            a: row_major(a),
+            b: row_major(b),
+            c: row_major(c),
+            d: derivs
+                .iter()
+                .map(|[da, db, dc, _]| [row_major(da), row_major(db), row_major(dc)])
+                .collect(),
+            w,
+            rd: rd.to_vec(),
+            p: vec![0.0; ns * ns],
+            dp: vec![vec![0.0; ns * ns]; np],
+            g: Gains {
+                l: vec![0.0; ns * no],
+                sinv: vec![0.0; no * no],
+                dl: vec![vec![0.0; ns * no]; np],
+                ds: vec![vec![0.0; no * no]; np],
+                sds: vec![vec![0.0; no * no]; np],
+                log_det_half: 0.0,
+            },
+            s: vec![0.0; no * no],
+            apct: vec![0.0; ns * no],
+            scratch: std::array::from_fn(|_| vec![0.0; big]),
+            m: std::array::from_fn(|_| vec![0.0; ns * ns]),
+        }
+    }
+
+    /// $S_k$, $S_k^{-1}$ (Cholesky), $L_k = AP_kC^TS_k^{-1}$ and their derivatives.
+    fn gains(&mut self) -> Result<(), ()> {
+        let (ns, _, no) = self.dims;
+        let [pct, dpct, t1, t2, t3, x, y] = &mut self.scratch;
+        mul(pct, &self.p, &self.c, (ns, ns, no), true);
+        mul(&mut self.s, &self.c, pct, (no, ns, no), false);
+        for i in 0..no {
+            self.s[i * no + i] += self.rd[i];
+        }
+        // Cholesky S = G Gᵀ, then S⁻¹ column by column.
+        let mut gl = vec![0.0; no * no];
+        for j in 0..no {
+            let mut x = 0.5 * (self.s[j * no + j] + self.s[j * no + j]);
+            for k in 0..j {
+                x -= gl[j * no + k] * gl[j * no + k];
+            }
+            if !(x > 0.0 && x.is_finite()) {
+                return Err(());
+            }
+            let gjj = x.sqrt();
+            gl[j * no + j] = gjj;
+            for i in j + 1..no {
+                let mut y = 0.5 * (self.s[i * no + j] + self.s[j * no + i]);
+                for k in 0..j {
+                    y -= gl[i * no + k] * gl[j * no + k];
+                }
+                gl[i * no + j] = y / gjj;
+            }
+        }
+        self.g.log_det_half = (0..no).map(|i| gl[i * no + i].ln()).sum();
+        for col in 0..no {
+            // G z = e_col, Gᵀ x = z.
+            let mut z = vec![0.0; no];
+            for i in 0..no {
+                let mut y = if i == col { 1.0 } else { 0.0 };
+                for k in 0..i {
+                    y -= gl[i * no + k] * z[k];
+                }
+                z[i] = y / gl[i * no + i];
+            }
+            for i in (0..no).rev() {
+                let mut y = z[i];
+                for k in i + 1..no {
+                    y -= gl[k * no + i] * self.g.sinv[k * no + col];
+                }
+                self.g.sinv[i * no + col] = y / gl[i * no + i];
+            }
+        }
+        mul(&mut self.apct, &self.a, pct, (ns, ns, no), false);
+        mul(&mut self.g.l, &self.apct, &self.g.sinv, (ns, no, no), false);
+        if self.d.is_empty() {
+            return Ok(());
+        }
+        // AP, for ∂(APCᵀ) = dA PCᵀ + A dP Cᵀ + AP dCᵀ.
+        mul(t1, &self.a, &self.p, (ns, ns, ns), false);
+        for (pi, [da, _, dc]) in self.d.iter().enumerate() {
+            // ∂S = dC PCᵀ + C dP Cᵀ + (dC PCᵀ)ᵀ
+            mul(t2, dc, pct, (no, ns, no), false);
+            mul(dpct, &self.dp[pi], &self.c, (ns, ns, no), true);
+            mul(t3, &self.c, dpct, (no, ns, no), false);
+            let ds = &mut self.g.ds[pi];
+            for i in 0..no {
+                for j in 0..no {
+                    ds[i * no + j] = t2[i * no + j] + t3[i * no + j] + t2[j * no + i];
+                }
+            }
+            // ∂L = (∂(APCᵀ) − L ∂S) S⁻¹
+            mul(x, da, pct, (ns, ns, no), false);
+            mul(y, &self.a, dpct, (ns, ns, no), false);
+            add_to(x, y, 1.0);
+            mul(y, t1, dc, (ns, ns, no), true);
+            add_to(x, y, 1.0);
+            mul(y, &self.g.l, ds, (ns, no, no), false);
+            add_to(x, y, -1.0);
+            mul(&mut self.g.dl[pi], x, &self.g.sinv, (ns, no, no), false);
+            mul(&mut self.g.sds[pi], &self.g.sinv, &self.g.ds[pi], (no, no, no), false);
+        }
+        Ok(())
+    }
+
+    /// $P_{k+1} = AP_kA^T + BW_dB^T - L_kS_kL_k^T$ and its derivatives (the gains of
+    /// [`Self::gains`] at $P_k$).
+    fn advance(&mut self) {
+        let (ns, ni, no) = self.dims;
+        let [pat, apat, xm, um, vm, ym] = &mut self.m;
+        let tmp = &mut self.scratch[0];
+        mul(pat, &self.p, &self.a, (ns, ns, ns), true);
+        mul(apat, &self.a, pat, (ns, ns, ns), false);
+        mul(vm, &self.b, &self.b, (ns, ni, ns), true);
+        mul(ym, &self.g.l, &self.apct, (ns, no, ns), true);
+        for (pi, [da, db, _]) in self.d.iter().enumerate() {
+            // dA P Aᵀ + A P dAᵀ = X + Xᵀ, X = dA (P Aᵀ)
+            mul(xm, da, pat, (ns, ns, ns), false);
+            // A dP Aᵀ
+            mul(tmp, &self.a, &self.dp[pi], (ns, ns, ns), false);
+            mul(um, tmp, &self.a, (ns, ns, ns), true);
+            let dp = &mut self.dp[pi];
+            for i in 0..ns {
+                for j in 0..ns {
+                    dp[i * ns + j] = xm[i * ns + j] + xm[j * ns + i] + um[i * ns + j];
+                }
+            }
+            // W (dB Bᵀ + B dBᵀ)
+            mul(xm, db, &self.b, (ns, ni, ns), true);
+            for i in 0..ns {
+                for j in 0..ns {
+                    dp[i * ns + j] += self.w * (xm[i * ns + j] + xm[j * ns + i]);
+                }
+            }
+            // − (dL S Lᵀ + L S dLᵀ) = −(Y + Yᵀ), Y = dL (APCᵀ)ᵀ; − L dS Lᵀ
+            mul(xm, &self.g.dl[pi], &self.apct, (ns, no, ns), true);
+            mul(tmp, &self.g.l, &self.g.ds[pi], (ns, no, no), false);
+            mul(um, tmp, &self.g.l, (ns, no, ns), true);
+            for i in 0..ns {
+                for j in 0..ns {
+                    dp[i * ns + j] -= xm[i * ns + j] + xm[j * ns + i] + um[i * ns + j];
+                }
+            }
+            symmetrize(dp, ns);
+        }
+        for i in 0..ns * ns {
+            self.p[i] = apat[i] + self.w * vm[i] - ym[i];
+        }
+        symmetrize(&mut self.p, ns);
+    }
+
+    /// Whether $P_k$ and every $\partial P_k$ equal the steady state's to `tol` relative.
+    fn settled(&self, p: &[f64], dp: &[Vec<f64>], tol: f64) -> bool {
+        let close = |x: &[f64], y: &[f64]| {
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            x.iter().zip(y).all(|(a, b)| (a - b).abs() <= tol * scale)
+        };
+        close(&self.p, p) && self.dp.iter().zip(dp).all(|(x, y)| close(x, y))
+    }
+}
+
+/// `x += f y`.
+fn add_to(x: &mut [f64], y: &[f64], f: f64) {
+    for (a, b) in x.iter_mut().zip(y) {
+        *a += f * b;
+    }
+}
+
+/// The symmetric part of the n×n row-major `m`, in place.
+fn symmetrize(m: &mut [f64], n: usize) {
+    for i in 0..n {
+        for j in i + 1..n {
+            let x = 0.5 * (m[i * n + j] + m[j * n + i]);
+            m[i * n + j] = x;
+            m[j * n + i] = x;
         }
     }
 }

@@ -1170,9 +1170,10 @@ pub const ROLL_LONG_S: f64 = 1200.0;
 
 /// `ident-monte-carlo-roll`: the baseline roll axis (7-mode truth), a 1-mode model at
 /// mode 9 (ω, ζ identified, b at the truth's), 200 Hz, W = 0.01 U₁, U₁ = 4e-2,
-/// R₁ = 1e-14, 300 s, with and without the filter, and with the filter on
-/// [`ROLL_LONG_S`]; the Monte-Carlo means against the expected-likelihood minima of
-/// Figs 4-5 and 4-6.
+/// R₁ = 1e-14, 300 s, without the filter, with the filter from rest (the exact one for a
+/// record from rest) and with the steady-state filter from the first sample, and with the
+/// steady-state filter on [`ROLL_LONG_S`]; the Monte-Carlo means against the
+/// expected-likelihood minima of Figs 4-5 and 4-6.
 pub fn monte_carlo_roll(
     baseline: &ModalModel,
     seeds: usize,
@@ -1184,26 +1185,30 @@ pub fn monte_carlo_roll(
     let (w_t, z_t) = (start.modes[0].omega_rad_per_s, start.modes[0].zeta);
     let design = Design::report(TestSignal::Ts1, OutputKind::Position);
     let mut checks = Vec::new();
+    // (filter: None, Some(from rest)), record length.
     for (filt, seconds) in [
-        (false, design.duration_s),
-        (true, design.duration_s),
-        (true, ROLL_LONG_S),
+        (None, design.duration_s),
+        (Some(true), design.duration_s),
+        (Some(false), design.duration_s),
+        (Some(false), ROLL_LONG_S),
     ] {
         let design = Design {
             duration_s: seconds,
             ..design.clone()
         };
         let mut setup = KalmanSetup::report();
-        if !filt {
+        if filt.is_none() {
             setup.w0_filter = 0.0;
         }
         let lik = KalmanLikelihood::new(&truth, &setup).map_err(|e| MleError::InvalidModel(e.to_string()))?;
         let m = refine(&lik, &start, &truth, 9, w_t, z_t).map_err(|e| MleError::InvalidModel(e.to_string()))?;
         let opts = IdentifyOptions {
-            filter: if filt {
-                Filter::Kalman { w0: setup.w0_filter }
-            } else {
-                Filter::None
+            filter: match filt {
+                Some(from_rest) => Filter::Kalman {
+                    w0: setup.w0_filter,
+                    from_rest,
+                },
+                None => Filter::None,
             },
             r0: Some(design.r0),
             free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
@@ -1225,7 +1230,14 @@ pub fn monte_carlo_roll(
         let (mw, sw) = stat(est.iter().map(|x| x.0).collect());
         let (mz, sz) = stat(est.iter().map(|x| x.1).collect());
         checks.push(RollCheck {
-            filter: format!("{}, {seconds} s", if filt { "Kalman filter" } else { "no filter" }),
+            filter: format!(
+                "{}, {seconds} s",
+                match filt {
+                    Some(true) => "Kalman filter from rest",
+                    Some(false) => "steady-state Kalman filter",
+                    None => "no filter",
+                }
+            ),
             duration_s: seconds,
             el_minimum: (m.omega_rad_per_s, m.zeta),
             mean: (mw, mz),
@@ -1256,7 +1268,7 @@ pub fn monte_carlo_roll(
         })
         .collect();
     let about = format!(
-        "Monte-Carlo check of the expected-likelihood biases (ACOSS-16 Figs 4-5, 4-6, Section 4): the baseline roll axis (7 modes) at 200 Hz, W = 0.01 U₁, U₁ = 4e-2, R₁ = 1e-14, 300 s, a one-mode model at mode 9 (ω, ζ identified; b at the truth's, as in the sweeps), {seeds} seeds each. {}. At 300 s the filter's estimated ζ is not yet asymptotic: some runs' record minimum lies beyond the stability boundary and the mean falls short of the I* minimum; at {ROLL_LONG_S} s no run reaches the boundary and the mean is within the standard errors (the report recommends identification times of 5 to 10 minutes). The spread of the runs is far wider than the curvature of I* predicts (the residual of a one-mode model holds the six unmodelled modes' response, which is coloured, not white), so the test is on the means.",
+        "Monte-Carlo check of the expected-likelihood biases (ACOSS-16 Figs 4-5, 4-6, Section 4): the baseline roll axis (7 modes) at 200 Hz, W = 0.01 U₁, U₁ = 4e-2, R₁ = 1e-14, 300 s, a one-mode model at mode 9 (ω, ζ identified; b at the truth's, as in the sweeps), {seeds} seeds each. {}. The records start at rest, and the filter is the exact one for them: time-varying from the known rest state (P0 = 0) until it is the steady-state filter. Its covariance takes the whole 300 s to grow (the mode's 1/(ζω) is 100 s and the process noise weak), so the steady-state filter run from the first sample, shown for comparison, misweights the start of the record and its mean ζ falls short of the I* minimum. On {ROLL_LONG_S} s records the start matters less and the steady-state filter's mean is within the standard errors. Some runs' record minimum lies beyond the stability boundary, and their damping is held there (ζ = 1e-9) while their frequency is still estimated; at {ROLL_LONG_S} s no run reaches the boundary. The spread of the runs is far wider than the curvature of I* predicts (the residual of a one-mode model holds the six unmodelled modes' response, which is coloured, not white), so the test is on the means.",
         lines.join(". ")
     );
     let runs: Vec<RunSet> = checks

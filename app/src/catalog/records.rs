@@ -49,7 +49,7 @@ pub fn entries() -> Vec<Entry> {
         e(
             "ident-monte-carlo-roll",
             "ACOSS-16 Figs 4-5 and 4-6 checked by Monte Carlo (new)",
-            "new: 50 seeds of the roll-axis experiment, a one-mode model at mode 9: the mean of the estimated ω, ζ is within 1.3 standard errors of the I* minima except ζ with the filter on 300 s records (−3.7 SE: 5 runs end at ζ → 0); on 1200 s records −0.35 SE, no run at the boundary",
+            "new: 50 seeds of the roll-axis experiment, a one-mode model at mode 9: the mean of the estimated ω, ζ is within 2.3 standard errors of the I* minima without the filter and with the filter from rest (the exact one for these records); the steady-state filter from the first sample misses ζ on 300 s records (−3.7 SE) and is within on 1200 s records (−0.35 SE)",
             RecordsPreset::MonteCarloRoll,
         ),
         e(

@@ -203,21 +203,24 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let r0 = a.r0.or(number("r0")?.filter(|r| *r > 0.0));
     let filter = match a.filter {
         FilterArg::None => Filter::None,
-        FilterArg::Kalman => {
+        FilterArg::Kalman | FilterArg::KalmanFromRest => {
             let w0 = match a.w0.or(number("w0")?) {
                 Some(w) => w,
                 None => {
                     return bad_input(format!(
-                        "option --w0: `--filter kalman` needs the process-noise intensity the filter assumes ({shown} has no `# w0` comment)"
+                        "option --w0: the Kalman filter needs the process-noise intensity the filter assumes ({shown} has no `# w0` comment)"
                     ));
                 }
             };
             if r0.is_none() {
                 return bad_input(format!(
-                    "option --r0: `--filter kalman` needs the measurement-noise intensity ({shown} has no `# r0` comment > 0)"
+                    "option --r0: the Kalman filter needs the measurement-noise intensity ({shown} has no `# r0` comment > 0)"
                 ));
             }
-            Filter::Kalman { w0 }
+            Filter::Kalman {
+                w0,
+                from_rest: a.filter == FilterArg::KalmanFromRest,
+            }
         }
     };
     if let Some(ids) = &a.modes {
@@ -263,7 +266,7 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let id = id?;
     let settings = serde_json::json!({
-        "filter": match filter { Filter::None => "no filter (output error)".to_string(), Filter::Kalman { w0 } => format!("steady-state Kalman filter, W = {w0:e}") },
+        "filter": match filter { Filter::None => "no filter (output error)".to_string(), Filter::Kalman { w0, from_rest: false } => format!("steady-state Kalman filter, W = {w0:e}"), Filter::Kalman { w0, from_rest: true } => format!("Kalman filter from rest (time-varying until steady), W = {w0:e}") },
         "method": opts.method, "free": a.free.as_ref().map(|v| v.iter().map(|f| format!("{f:?}")).collect::<Vec<_>>()),
         "modes": opts.modes, "r0": r0, "output": output.as_str(), "start_model": lm.source,
         "truth": truth.as_ref().map(|t| t.source.clone()), "minimize": opts.minimize, "scan": opts.scan,
