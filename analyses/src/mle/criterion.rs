@@ -886,21 +886,21 @@ impl TvFilter {
         // Cholesky S = G Gᵀ, then S⁻¹ column by column.
         let mut gl = vec![0.0; no * no];
         for j in 0..no {
-            let mut x = 0.5 * (self.s[j * no + j] + self.s[j * no + j]);
+            let mut djj = self.s[j * no + j];
             for k in 0..j {
-                x -= gl[j * no + k] * gl[j * no + k];
+                djj -= gl[j * no + k] * gl[j * no + k];
             }
-            if !(x > 0.0 && x.is_finite()) {
+            if !(djj > 0.0 && djj.is_finite()) {
                 return Err(());
             }
-            let gjj = x.sqrt();
+            let gjj = djj.sqrt();
             gl[j * no + j] = gjj;
             for i in j + 1..no {
-                let mut y = 0.5 * (self.s[i * no + j] + self.s[j * no + i]);
+                let mut sij = 0.5 * (self.s[i * no + j] + self.s[j * no + i]);
                 for k in 0..j {
-                    y -= gl[i * no + k] * gl[j * no + k];
+                    sij -= gl[i * no + k] * gl[j * no + k];
                 }
-                gl[i * no + j] = y / gjj;
+                gl[i * no + j] = sij / gjj;
             }
         }
         self.g.log_det_half = (0..no).map(|i| gl[i * no + i].ln()).sum();
@@ -908,18 +908,18 @@ impl TvFilter {
             // G z = e_col, Gᵀ x = z.
             let mut z = vec![0.0; no];
             for i in 0..no {
-                let mut y = if i == col { 1.0 } else { 0.0 };
+                let mut zi = if i == col { 1.0 } else { 0.0 };
                 for k in 0..i {
-                    y -= gl[i * no + k] * z[k];
+                    zi -= gl[i * no + k] * z[k];
                 }
-                z[i] = y / gl[i * no + i];
+                z[i] = zi / gl[i * no + i];
             }
             for i in (0..no).rev() {
-                let mut y = z[i];
+                let mut xi = z[i];
                 for k in i + 1..no {
-                    y -= gl[k * no + i] * self.g.sinv[k * no + col];
+                    xi -= gl[k * no + i] * self.g.sinv[k * no + col];
                 }
-                self.g.sinv[i * no + col] = y / gl[i * no + i];
+                self.g.sinv[i * no + col] = xi / gl[i * no + i];
             }
         }
         mul(&mut self.apct, &self.a, pct, (ns, ns, no), false);
@@ -1067,7 +1067,11 @@ impl Criterion for DataCriterion<'_> {
         let Slot::A1(k) = self.layout.slots[p] else {
             return None;
         };
-        let a0 = self.layout.values(alpha)[k].a0;
+        // ω² of the same mode: free, or held at the base value.
+        let a0 = match self.layout.slots.iter().position(|s| *s == Slot::A0(k)) {
+            Some(q) => alpha[q],
+            None => self.layout.base[k].a0,
+        };
         (a0 > 0.0).then(|| 2e-9 * a0.sqrt())
     }
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
