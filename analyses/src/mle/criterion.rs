@@ -839,6 +839,8 @@ struct TvFilter {
     apct: Vec<f64>,
     scratch: [Vec<f64>; 7],
     m: [Vec<f64>; 6],
+    /// Cholesky factor of $S_k$ and a solve vector.
+    chol: (Vec<f64>, Vec<f64>),
 }
 
 impl TvFilter {
@@ -871,6 +873,7 @@ impl TvFilter {
             apct: vec![0.0; ns * no],
             scratch: std::array::from_fn(|_| vec![0.0; big]),
             m: std::array::from_fn(|_| vec![0.0; ns * ns]),
+            chol: (vec![0.0; no * no], vec![0.0; no]),
         }
     }
 
@@ -884,7 +887,7 @@ impl TvFilter {
             self.s[i * no + i] += self.rd[i];
         }
         // Cholesky S = G Gᵀ, then S⁻¹ column by column.
-        let mut gl = vec![0.0; no * no];
+        let (gl, z) = &mut self.chol;
         for j in 0..no {
             let mut djj = self.s[j * no + j];
             for k in 0..j {
@@ -906,7 +909,6 @@ impl TvFilter {
         self.g.log_det_half = (0..no).map(|i| gl[i * no + i].ln()).sum();
         for col in 0..no {
             // G z = e_col, Gᵀ x = z.
-            let mut z = vec![0.0; no];
             for i in 0..no {
                 let mut zi = if i == col { 1.0 } else { 0.0 };
                 for k in 0..i {
