@@ -22,6 +22,7 @@
 
 use super::CasesError;
 use super::sim::{CasesPlant, SensorModel};
+use crate::linalg::riccati::Condition;
 use crate::lti::lqg::{dlqr, kalman_steady};
 use faer::Mat;
 
@@ -106,7 +107,7 @@ pub fn design(identified: &CasesPlant, sm: &SensorModel, s: &LqgSettings) -> Res
         }
     });
     let r = Mat::<f64>::identity(m, m);
-    let reg = dlqr(&a, &b, &q, &r, None)?;
+    let reg = dlqr(&a, &b, &q, &r, None, Condition::Skip)?;
     let wd = Mat::from_fn(m, m, |i, j| if i == j { s.process_noise } else { 0.0 });
     let rd = Mat::from_fn(p, p, |i, j| {
         if i == j {
@@ -115,7 +116,7 @@ pub fn design(identified: &CasesPlant, sm: &SensorModel, s: &LqgSettings) -> Res
             0.0
         }
     });
-    let kal = kalman_steady(&a, &b, &c, &wd, &rd)?;
+    let kal = kalman_steady(&a, &b, &c, &wd, &rd, Condition::Skip)?;
     let ev = crate::lti::zeros::poles(&reg.closed_loop)?;
     let mut regulator_zeta: Vec<f64> = ev
         .iter()

@@ -29,7 +29,7 @@ use super::transfer::{ModalPlant, SsTransfer, Transfer, inverse, matmul, plus_id
 use crate::fmt::short;
 use crate::freq::log_grid;
 use crate::linalg::c64;
-use crate::linalg::riccati::RiccatiDiagnostics;
+use crate::linalg::riccati::{Condition, RiccatiDiagnostics};
 use crate::linalg::svd_small::singular_values;
 use crate::lti::lqg::{lqe, lqr};
 use crate::lti::ss::StateSpace;
@@ -227,7 +227,14 @@ pub fn design(rom_model: &ModalModel, opts: &LqgOptions) -> Result<LqgDesign, Co
         )));
     }
     let hc = &rom.c * h;
-    let reg = lqr(&rom.a, &rom.b, &(hc.transpose() * &hc), &Mat::identity(m, m), None)?;
+    let reg = lqr(
+        &rom.a,
+        &rom.b,
+        &(hc.transpose() * &hc),
+        &Mat::identity(m, m),
+        None,
+        Condition::Estimate,
+    )?;
     let regulator_poles = poles(&reg.closed_loop)?;
     let rom_poles = poles(&rom.a)?;
     let z = invariant_zeros(&rom.a, &rom.b, &rom.c, &rom.d)?;
@@ -246,6 +253,7 @@ pub fn design(rom_model: &ModalModel, opts: &LqgOptions) -> Result<LqgDesign, Co
             &rom.c,
             &(Mat::<f64>::identity(m, m) * (q * q)),
             &Mat::identity(p, p),
+            Condition::Estimate,
         ) {
             Ok(e) if e.diagnostics.rel_residual <= 1e-8 && e.diagnostics.closed_loop_stability < 0.0 => e,
             Ok(e) => {

@@ -9,6 +9,7 @@
 
 use super::discrete::DiscreteModal;
 use super::{KalmanSetup, LikelihoodError};
+use crate::linalg::riccati::Condition;
 use crate::lti::lqg::kalman_steady;
 use crate::model::ModalModel;
 use crate::random::normal_pair;
@@ -37,7 +38,7 @@ pub fn mean_nll(
     let rdm = Mat::<f64>::identity(no, no) * rd;
     let (l, s) = if setup.w0_filter > 0.0 {
         let wdf = Mat::<f64>::identity(ni, ni) * (setup.w0_filter / t);
-        let kf = kalman_steady(&a, &b, &c, &wdf, &rdm)?;
+        let kf = kalman_steady(&a, &b, &c, &wdf, &rdm, Condition::Skip)?;
         (kf.predictor_gain, kf.s)
     } else {
         (Mat::zeros(dm.n_states(), no), rdm)

@@ -133,25 +133,46 @@ fn symplectic_balance(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Vec<f64> {
     }
 }
 
+/// Whether a solver estimates the condition of the equation.
+///
+/// The estimate costs two real Schur forms and eight Lyapunov/Stein solves of order $n$
+/// on top of the solution: what a design reports once, not what a fixed-point iteration
+/// that solves thousands of equations needs (the operator model's regulator and filter).
+/// Skipping it changes nothing else: the solution, residual and closed loop are the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condition {
+    /// Estimate it ([`RiccatiDiagnostics::condition_estimate`]).
+    Estimate,
+    /// Do not; the diagnostic is NaN.
+    Skip,
+}
+
 /// Solves a CARE (`continuous`) or DARE in $G$-form after symplectic balancing; the
 /// solution, closed loop and residuals are those of the problem as given.
-fn solve_balanced(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>, continuous: bool) -> Result<RiccatiSolution, LinalgError> {
+fn solve_balanced(
+    a: &Mat<f64>,
+    g: &Mat<f64>,
+    q: &Mat<f64>,
+    continuous: bool,
+    cond: Condition,
+) -> Result<RiccatiSolution, LinalgError> {
     let d = symplectic_balance(a, g, q);
     if d.iter().all(|x| *x == 1.0) {
         return if continuous {
-            care_core(a, g, q)
+            care_core(a, g, q, cond)
         } else {
-            dare_core(a, g, q)
+            dare_core(a, g, q, cond)
         };
     }
     let n = a.nrows();
     let at = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
     let gt = Mat::from_fn(n, n, |i, j| g[(i, j)] / (d[i] * d[j]));
     let qt = Mat::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]);
+    // The balanced problem's own estimate is replaced by the given problem's below.
     let mut sol = if continuous {
-        care_core(&at, &gt, &qt)
+        care_core(&at, &gt, &qt, Condition::Skip)
     } else {
-        dare_core(&at, &gt, &qt)
+        dare_core(&at, &gt, &qt, Condition::Skip)
     }
     .map_err(|e| match e {
         LinalgError::NoStabilizingSolution { reason } => LinalgError::NoStabilizingSolution {
@@ -181,20 +202,25 @@ fn solve_balanced(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>, continuous: bool) ->
     // X to norm-wise perturbations of the given data).
     let ac = &sol.closed_loop;
     let xn = fro(&sol.x).max(f64::MIN_POSITIVE);
-    let inv_norm = (|| {
-        let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
-        let s_ac = SylvesterSolver::lyapunov(ac)?;
-        if continuous {
-            inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))
-        } else {
-            inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))
+    sol.diagnostics.condition_estimate = match cond {
+        Condition::Skip => f64::NAN,
+        Condition::Estimate => {
+            let inv_norm = (|| {
+                let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
+                let s_ac = SylvesterSolver::lyapunov(ac)?;
+                if continuous {
+                    inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))
+                } else {
+                    inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))
+                }
+            })()
+            .unwrap_or(f64::INFINITY);
+            if continuous {
+                inv_norm * (fro(q) + 2.0 * fro(a) * xn + fro(g) * xn * xn) / xn
+            } else {
+                inv_norm * (fro(q) + fro(a).powi(2) * xn * (1.0 + fro(g) * xn)) / xn
+            }
         }
-    })()
-    .unwrap_or(f64::INFINITY);
-    sol.diagnostics.condition_estimate = if continuous {
-        inv_norm * (fro(q) + 2.0 * fro(a) * xn + fro(g) * xn * xn) / xn
-    } else {
-        inv_norm * (fro(q) + fro(a).powi(2) * xn * (1.0 + fro(g) * xn)) / xn
     };
     // The balanced problem's relative residual is the meaningful one (rounding in the
     // given coordinates is amplified by the scaling); keep the larger of the two.
@@ -388,10 +414,10 @@ pub fn care_g(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolutio
     }
     check_symmetric("G", g)?;
     check_symmetric("Q", q)?;
-    solve_balanced(a, &symmetrize(g), &symmetrize(q), true)
+    solve_balanced(a, &symmetrize(g), &symmetrize(q), true, Condition::Estimate)
 }
 
-fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution, LinalgError> {
+fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>, cond: Condition) -> Result<RiccatiSolution, LinalgError> {
     let n = a.nrows();
     if n == 0 {
         return Ok(RiccatiSolution {
@@ -541,14 +567,19 @@ fn care_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
         });
     }
     // Condition estimate (∞ when the closed-loop Lyapunov operator is numerically singular).
-    let inv_norm = (|| {
-        let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
-        let s_ac = SylvesterSolver::lyapunov(&ac)?;
-        inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))
-    })()
-    .unwrap_or(f64::INFINITY);
-    let xn = fro(&x).max(f64::MIN_POSITIVE);
-    let cond = inv_norm * (fro(q) + 2.0 * fro(a) * xn + fro(g) * xn * xn) / xn;
+    let cond = match cond {
+        Condition::Skip => f64::NAN,
+        Condition::Estimate => {
+            let inv_norm = (|| {
+                let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
+                let s_ac = SylvesterSolver::lyapunov(&ac)?;
+                inverse_operator_norm(n, |c| s_act.solve_continuous(&(-c)), |c| s_ac.solve_continuous(&(-c)))
+            })()
+            .unwrap_or(f64::INFINITY);
+            let xn = fro(&x).max(f64::MIN_POSITIVE);
+            inv_norm * (fro(q) + 2.0 * fro(a) * xn + fro(g) * xn * xn) / xn
+        }
+    };
     Ok(RiccatiSolution {
         x,
         closed_loop: ac,
@@ -575,8 +606,20 @@ pub fn care(
     r: &Mat<f64>,
     s: Option<&Mat<f64>>,
 ) -> Result<RiccatiSolution, LinalgError> {
+    care_with(a, b, q, r, s, Condition::Estimate)
+}
+
+/// [`care`], estimating the condition or not ([`Condition`]).
+pub fn care_with(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    q: &Mat<f64>,
+    r: &Mat<f64>,
+    s: Option<&Mat<f64>>,
+    cond: Condition,
+) -> Result<RiccatiSolution, LinalgError> {
     let red = reduce(a, b, q, r, s)?;
-    let mut sol = solve_balanced(&red.a, &red.g, &red.q, true)?;
+    let mut sol = solve_balanced(&red.a, &red.g, &red.q, true, cond)?;
     sol.gain = &red.rinv * (red.b.transpose() * &sol.x + red.s.transpose());
     Ok(sol)
 }
@@ -606,7 +649,7 @@ pub fn dare_g(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolutio
     }
     check_symmetric("G", g)?;
     check_symmetric("Q", q)?;
-    solve_balanced(a, &symmetrize(g), &symmetrize(q), false)
+    solve_balanced(a, &symmetrize(g), &symmetrize(q), false, Condition::Estimate)
 }
 
 /// The structure-preserving doubling iteration alone for $X = A^TXA - A^TXG(I+GX)^{-1}...$,
@@ -675,7 +718,7 @@ fn sda(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<(Mat<f64>, usize, f64
     Ok((hk, iterations, last))
 }
 
-fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution, LinalgError> {
+fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>, cond: Condition) -> Result<RiccatiSolution, LinalgError> {
     let (hk, iterations, _) = sda(a, g, q)?;
     let n = a.nrows();
     let mut x = hk;
@@ -721,14 +764,19 @@ fn dare_core(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Result<RiccatiSolution
             },
         });
     }
-    let inv_norm = (|| {
-        let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
-        let s_ac = SylvesterSolver::lyapunov(&ac)?;
-        inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))
-    })()
-    .unwrap_or(f64::INFINITY);
-    let xn = fro(&x).max(f64::MIN_POSITIVE);
-    let cond = inv_norm * (fro(q) + fro(a).powi(2) * xn * (1.0 + fro(g) * xn)) / xn;
+    let cond = match cond {
+        Condition::Skip => f64::NAN,
+        Condition::Estimate => {
+            let inv_norm = (|| {
+                let s_act = SylvesterSolver::lyapunov(&ac.transpose().to_owned())?;
+                let s_ac = SylvesterSolver::lyapunov(&ac)?;
+                inverse_operator_norm(n, |c| s_act.solve_discrete(c), |c| s_ac.solve_discrete(c))
+            })()
+            .unwrap_or(f64::INFINITY);
+            let xn = fro(&x).max(f64::MIN_POSITIVE);
+            inv_norm * (fro(q) + fro(a).powi(2) * xn * (1.0 + fro(g) * xn)) / xn
+        }
+    };
     Ok(RiccatiSolution {
         x,
         closed_loop: ac,
@@ -756,8 +804,20 @@ pub fn dare(
     r: &Mat<f64>,
     s: Option<&Mat<f64>>,
 ) -> Result<RiccatiSolution, LinalgError> {
+    dare_with(a, b, q, r, s, Condition::Estimate)
+}
+
+/// [`dare`], estimating the condition or not ([`Condition`]).
+pub fn dare_with(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    q: &Mat<f64>,
+    r: &Mat<f64>,
+    s: Option<&Mat<f64>>,
+    cond: Condition,
+) -> Result<RiccatiSolution, LinalgError> {
     let red = reduce(a, b, q, r, s)?;
-    let mut sol = solve_balanced(&red.a, &red.g, &red.q, false)?;
+    let mut sol = solve_balanced(&red.a, &red.g, &red.q, false, cond)?;
     let m = red.r.nrows();
     let lhs = &red.r + red.b.transpose() * &sol.x * &red.b;
     let rhs = red.b.transpose() * &sol.x * a + red.s.transpose();

@@ -16,7 +16,7 @@
 //! diagnostics and errors.
 
 use crate::linalg::error::{LinalgError, check_shape, check_square};
-use crate::linalg::riccati::{RiccatiDiagnostics, care, dare};
+use crate::linalg::riccati::{Condition, RiccatiDiagnostics, care_with, dare_with};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
@@ -33,15 +33,16 @@ pub struct Regulator {
     pub diagnostics: RiccatiDiagnostics,
 }
 
-/// Continuous LQR.
+/// Continuous LQR; `cond` says whether the Riccati condition is estimated.
 pub fn lqr(
     a: &Mat<f64>,
     b: &Mat<f64>,
     q: &Mat<f64>,
     r: &Mat<f64>,
     s: Option<&Mat<f64>>,
+    cond: Condition,
 ) -> Result<Regulator, LinalgError> {
-    let sol = care(a, b, q, r, s)?;
+    let sol = care_with(a, b, q, r, s, cond)?;
     let closed_loop = a - b * &sol.gain;
     Ok(Regulator {
         k: sol.gain,
@@ -51,15 +52,16 @@ pub fn lqr(
     })
 }
 
-/// Discrete LQR.
+/// Discrete LQR; `cond` says whether the Riccati condition is estimated.
 pub fn dlqr(
     a: &Mat<f64>,
     b: &Mat<f64>,
     q: &Mat<f64>,
     r: &Mat<f64>,
     s: Option<&Mat<f64>>,
+    cond: Condition,
 ) -> Result<Regulator, LinalgError> {
-    let sol = dare(a, b, q, r, s)?;
+    let sol = dare_with(a, b, q, r, s, cond)?;
     let closed_loop = a - b * &sol.gain;
     Ok(Regulator {
         k: sol.gain,
@@ -82,8 +84,16 @@ pub struct Estimator {
     pub diagnostics: RiccatiDiagnostics,
 }
 
-/// Continuous Kalman–Bucy filter: $AP + PA^\mathsf{T} - PC^\mathsf{T}V^{-1}CP + GWG^\mathsf{T} = 0$.
-pub fn lqe(a: &Mat<f64>, g: &Mat<f64>, c: &Mat<f64>, w: &Mat<f64>, v: &Mat<f64>) -> Result<Estimator, LinalgError> {
+/// Continuous Kalman–Bucy filter: $AP + PA^\mathsf{T} - PC^\mathsf{T}V^{-1}CP + GWG^\mathsf{T} = 0$;
+/// `cond` says whether the Riccati condition is estimated.
+pub fn lqe(
+    a: &Mat<f64>,
+    g: &Mat<f64>,
+    c: &Mat<f64>,
+    w: &Mat<f64>,
+    v: &Mat<f64>,
+    cond: Condition,
+) -> Result<Estimator, LinalgError> {
     check_square("A", a)?;
     let n = a.nrows();
     check_shape("G", g, n, g.ncols(), "rows of G = order of A")?;
@@ -91,7 +101,7 @@ pub fn lqe(a: &Mat<f64>, g: &Mat<f64>, c: &Mat<f64>, w: &Mat<f64>, v: &Mat<f64>)
     check_shape("C", c, c.nrows(), n, "columns of C = order of A")?;
     let qn = g * w * g.transpose();
     let qn = Mat::from_fn(n, n, |i, j| 0.5 * (qn[(i, j)] + qn[(j, i)]));
-    let sol = care(&a.transpose().to_owned(), &c.transpose().to_owned(), &qn, v, None)?;
+    let sol = care_with(&a.transpose().to_owned(), &c.transpose().to_owned(), &qn, v, None, cond)?;
     let l = sol.gain.transpose().to_owned();
     let closed_loop = a - &l * c;
     Ok(Estimator {
@@ -122,13 +132,14 @@ pub struct DiscreteKalman {
 /// Steady-state discrete Kalman filter for $x_{k+1} = Ax_k + Bu_k + Bw_k$,
 /// $y_k = Cx_k + v_k$ with $E[w w^\mathsf{T}] = W_d$, $E[v v^\mathsf{T}] = R_d$ (4-1), (4-2).
 /// `bw` is the noise input matrix ($B$ in the report, which assumes process noise enters
-/// through the actuators).
+/// through the actuators). `cond` says whether the Riccati condition is estimated.
 pub fn kalman_steady(
     a: &Mat<f64>,
     bw: &Mat<f64>,
     c: &Mat<f64>,
     wd: &Mat<f64>,
     rd: &Mat<f64>,
+    cond: Condition,
 ) -> Result<DiscreteKalman, LinalgError> {
     check_square("A", a)?;
     let n = a.nrows();
@@ -139,7 +150,14 @@ pub fn kalman_steady(
     check_shape("R_d", rd, p, p, "rows of C")?;
     let qn = bw * wd * bw.transpose();
     let qn = Mat::from_fn(n, n, |i, j| 0.5 * (qn[(i, j)] + qn[(j, i)]));
-    let sol = dare(&a.transpose().to_owned(), &c.transpose().to_owned(), &qn, rd, None)?;
+    let sol = dare_with(
+        &a.transpose().to_owned(),
+        &c.transpose().to_owned(),
+        &qn,
+        rd,
+        None,
+        cond,
+    )?;
     let sigma = sol.x;
     let s = c * &sigma * c.transpose() + rd;
     let s = Mat::from_fn(p, p, |i, j| 0.5 * (s[(i, j)] + s[(j, i)]));
@@ -179,7 +197,7 @@ mod tests {
         let cm = Mat::from_fn(2, 2, |i, j| if j == 0 { c[i] } else { 0.0 });
         let wm = Mat::<f64>::identity(3, 3) * w0;
         let rm = Mat::<f64>::identity(2, 2) * r0;
-        let est = lqe(&f, &g, &cm, &wm, &rm).unwrap();
+        let est = lqe(&f, &g, &cm, &wm, &rm, Condition::Estimate).unwrap();
         let btwb = w0 * b.iter().map(|x| x * x).sum::<f64>();
         let kappa = c.iter().map(|x| x * x).sum::<f64>() / r0;
         let tzw = 2.0 * z * w;
@@ -220,7 +238,7 @@ mod tests {
         let c = Mat::from_fn(1, 2, |_, j| [1.0, 0.0][j]);
         let wd = Mat::from_fn(1, 1, |_, _| 2.0);
         let rd = Mat::from_fn(1, 1, |_, _| 1e-3);
-        let kf = kalman_steady(&a, &b, &c, &wd, &rd).unwrap();
+        let kf = kalman_steady(&a, &b, &c, &wd, &rd, Condition::Estimate).unwrap();
         let lhs = &kf.sigma;
         let rhs = &a * &kf.sigma * a.transpose() + &b * &wd * b.transpose()
             - &a * &kf.k * &kf.s * kf.k.transpose() * a.transpose();
@@ -235,7 +253,15 @@ mod tests {
         let a = Mat::from_fn(2, 2, |i, j| [[0.9, 0.1], [-0.2, 0.8]][i][j]);
         let b = Mat::from_fn(2, 1, |i, _| [0.0, 1.0][i]);
         let c = Mat::from_fn(1, 2, |_, j| [1.0, 0.5][j]);
-        let kf = kalman_steady(&a, &b, &c, &Mat::zeros(1, 1), &Mat::from_fn(1, 1, |_, _| 3.0)).unwrap();
+        let kf = kalman_steady(
+            &a,
+            &b,
+            &c,
+            &Mat::zeros(1, 1),
+            &Mat::from_fn(1, 1, |_, _| 3.0),
+            Condition::Estimate,
+        )
+        .unwrap();
         assert!(kf.k.norm_max() == 0.0 && (kf.s[(0, 0)] - 3.0).abs() < 1e-15);
     }
 
@@ -243,7 +269,15 @@ mod tests {
     fn lqr_closed_loop_is_stable_and_optimal_for_double_integrator() {
         let a = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [0.0, 0.0]][i][j]);
         let b = Mat::from_fn(2, 1, |i, _| [0.0, 1.0][i]);
-        let reg = lqr(&a, &b, &Mat::identity(2, 2), &Mat::identity(1, 1), None).unwrap();
+        let reg = lqr(
+            &a,
+            &b,
+            &Mat::identity(2, 2),
+            &Mat::identity(1, 1),
+            None,
+            Condition::Estimate,
+        )
+        .unwrap();
         // K = [1, √3]
         assert!((reg.k[(0, 0)] - 1.0).abs() < 1e-13 && (reg.k[(0, 1)] - 3f64.sqrt()).abs() < 1e-13);
         let dreg = dlqr(
@@ -252,6 +286,7 @@ mod tests {
             &Mat::identity(2, 2),
             &Mat::identity(1, 1),
             None,
+            Condition::Estimate,
         )
         .unwrap();
         assert!(dreg.closed_loop.eigenvalues().unwrap().iter().all(|z| z.norm() < 1.0));

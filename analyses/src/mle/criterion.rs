@@ -35,6 +35,7 @@ use crate::ident::Structure;
 use crate::ident::exact::Evaluation;
 use crate::ident::minimize::Criterion;
 use crate::linalg::lyapunov::dlyap;
+use crate::linalg::riccati::Condition;
 use crate::lti::discretize::zoh;
 use crate::lti::lqg::kalman_steady;
 use crate::model::OutputKind;
@@ -95,6 +96,33 @@ pub fn sample_with_sensitivities(a0: f64, a1: f64, t: f64) -> Result<SampledMode
     })
 }
 
+/// `e[k, j] -= c[j] · h[k]` for the row-major `e` with `no` columns (unrolled for the
+/// usual channel counts; the same operations in the same order either way).
+fn subtract_outer(e: &mut [f64], h: &[f64], c: &[f64], no: usize) {
+    fn fixed<const N: usize>(e: &mut [f64], h: &[f64], c: &[f64]) {
+        let c: [f64; N] = std::array::from_fn(|j| c[j]);
+        for (row, hk) in e.chunks_exact_mut(N).zip(h) {
+            for j in 0..N {
+                row[j] -= c[j] * hk;
+            }
+        }
+    }
+    match no {
+        1 => fixed::<1>(e, h, c),
+        2 => fixed::<2>(e, h, c),
+        3 => fixed::<3>(e, h, c),
+        4 => fixed::<4>(e, h, c),
+        6 => fixed::<6>(e, h, c),
+        _ => {
+            for (row, hk) in e.chunks_exact_mut(no).zip(h) {
+                for (r, cj) in row.iter_mut().zip(c) {
+                    *r -= cj * hk;
+                }
+            }
+        }
+    }
+}
+
 #[inline]
 fn step(a: &[[f64; 2]; 2], x: [f64; 2]) -> [f64; 2] {
     [a[0][0] * x[0] + a[0][1] * x[1], a[1][0] * x[0] + a[1][1] * x[1]]
@@ -113,6 +141,44 @@ pub struct DataCriterion<'a> {
     /// Misfit factor of the stopping rules (≥ 1): steps are measured in standard
     /// deviations of a residual this many times $R_d$ (see [`Criterion::scale`]).
     pub misfit_factor: f64,
+    /// The output-error residual of the last point evaluated.
+    last: LastResidual,
+    /// The recent responses of single modes.
+    responses: ModeResponses,
+}
+
+/// Responses $h_k$ of single modes to the recorded input (before the output vector $c_k$),
+/// by the mode's $(a_0, a_1, b)$: most steps of the two-step procedure move one mode, and
+/// the residual $y - \sum_k c_kh_k$ then needs only that mode's recursion. The residual is
+/// summed in the same order as without the cache, so it is the same to the last bit.
+/// Kept only while the responses of every mode twice over fit in [`RESPONSE_CACHE_VALUES`].
+#[derive(Debug, Default)]
+struct ModeResponses(std::sync::Mutex<Vec<(Vec<u64>, std::sync::Arc<Vec<f64>>)>>);
+
+impl Clone for ModeResponses {
+    fn clone(&self) -> Self {
+        ModeResponses::default()
+    }
+}
+
+/// The most samples × modes the response cache holds (128 MB of `f64`).
+const RESPONSE_CACHE_VALUES: usize = 16 << 20;
+
+/// The output-error residual at the last point [`DataCriterion::value_at`] or
+/// [`Criterion::partial`] computed: Step 1 of the two-step procedure asks for the value and
+/// then the partial derivative at the same point, and the partial then needs only the
+/// sensitivity of its own parameter (one mode) against that residual.
+#[derive(Debug, Default)]
+struct LastResidual(std::sync::Mutex<Option<(Vec<u64>, std::sync::Arc<Vec<f64>>)>>);
+
+impl Clone for LastResidual {
+    fn clone(&self) -> Self {
+        LastResidual::default()
+    }
+}
+
+fn bits(alpha: &[f64]) -> Vec<u64> {
+    alpha.iter().map(|x| x.to_bits()).collect()
 }
 
 /// A value, gradient and Hessian with the residual statistics of the point.
@@ -164,6 +230,8 @@ impl<'a> DataCriterion<'a> {
             r_d,
             filter,
             misfit_factor: 1.0,
+            last: LastResidual::default(),
+            responses: ModeResponses::default(),
         })
     }
 
@@ -193,28 +261,146 @@ impl<'a> DataCriterion<'a> {
         self.oe_residuals_from(&self.exp.y, v)
     }
 
+    /// The response $h$ of mode `m` alone (the sensor's reading of its state, before $c$).
+    fn mode_response(&self, m: &ModeValues) -> Result<Vec<f64>, MleError> {
+        let (n, ni) = (self.n(), self.exp.n_in);
+        let kind = self.exp.output;
+        let s = sample_with_sensitivities(m.a0, m.a1, self.exp.sample_time_s)?;
+        let mut h = Vec::with_capacity(n);
+        let mut q = [0.0; 2];
+        for k in 0..n {
+            let uk = &self.exp.u[k * ni..(k + 1) * ni];
+            let d: f64 = m.b.iter().zip(uk).map(|(b, u)| b * u).sum();
+            h.push(sensed(kind, m.a0, m.a1, q, d));
+            let aq = step(&s.a, q);
+            q = [aq[0] + s.b[0] * d, aq[1] + s.b[1] * d];
+        }
+        Ok(h)
+    }
+
     /// `y0` minus the response of the modes `v`.
     fn oe_residuals_from(&self, y0: &[f64], v: &[ModeValues]) -> Result<Vec<f64>, MleError> {
-        let (n, ni, no) = (self.n(), self.exp.n_in, self.exp.n_out);
-        let t = self.exp.sample_time_s;
-        let kind = self.exp.output;
+        let (n, no) = (self.n(), self.exp.n_out);
+        let cache = n.saturating_mul(2 * v.len()) <= RESPONSE_CACHE_VALUES;
         let mut e = y0.to_vec();
         for m in v {
-            let s = sample_with_sensitivities(m.a0, m.a1, t)?;
-            let mut q = [0.0; 2];
-            for k in 0..n {
-                let uk = &self.exp.u[k * ni..(k + 1) * ni];
-                let d: f64 = m.b.iter().zip(uk).map(|(b, u)| b * u).sum();
-                let h = sensed(kind, m.a0, m.a1, q, d);
-                let row = &mut e[k * no..(k + 1) * no];
-                for (r, c) in row.iter_mut().zip(&m.c) {
-                    *r -= c * h;
+            let h = if cache {
+                let key: Vec<u64> = [m.a0, m.a1].iter().chain(&m.b).map(|x| x.to_bits()).collect();
+                let hit = {
+                    // Least recently used out: a hit moves to the end.
+                    let mut memo = self.responses.0.lock().unwrap_or_else(|p| p.into_inner());
+                    memo.iter().position(|(k, _)| *k == key).map(|i| {
+                        let x = memo.remove(i);
+                        let h = x.1.clone();
+                        memo.push(x);
+                        h
+                    })
+                };
+                match hit {
+                    Some(h) => h,
+                    None => {
+                        let h = std::sync::Arc::new(self.mode_response(m)?);
+                        let mut memo = self.responses.0.lock().unwrap_or_else(|p| p.into_inner());
+                        if memo.len() >= 2 * v.len() {
+                            memo.remove(0);
+                        }
+                        memo.push((key, h.clone()));
+                        h
+                    }
                 }
-                let aq = step(&s.a, q);
-                q = [aq[0] + s.b[0] * d, aq[1] + s.b[1] * d];
-            }
+            } else {
+                std::sync::Arc::new(self.mode_response(m)?)
+            };
+            subtract_outer(&mut e, &h, &m.c, no);
         }
         Ok(e)
+    }
+
+    /// The output-error residual at `alpha` (row-major), from [`LastResidual`] when it is
+    /// the last point asked for.
+    fn oe_residual_at(&self, alpha: &[f64]) -> Result<std::sync::Arc<Vec<f64>>, MleError> {
+        let key = bits(alpha);
+        let mut last = self.last.0.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((k, e)) = last.as_ref()
+            && *k == key
+        {
+            return Ok(e.clone());
+        }
+        let e = std::sync::Arc::new(self.oe_residuals(&self.layout.values(alpha))?);
+        *last = Some((key, e.clone()));
+        Ok(e)
+    }
+
+    /// $\partial I/\partial\alpha_p$ and $\partial^2I/\partial\alpha_p^2$ (Gauss–Newton) of the
+    /// output-error criterion: the sensitivity signal of parameter `p` alone (one mode's
+    /// recursion) against the residual at `alpha` — the same sums as the column of
+    /// [`Self::oe_evaluate`]'s gradient and Hessian diagonal, without the other modes'
+    /// sensitivities.
+    fn oe_partial(&self, alpha: &[f64], p: usize) -> Result<(f64, f64), MleError> {
+        let e = self.oe_residual_at(alpha)?;
+        let lay = &self.layout;
+        let v = lay.values(alpha);
+        let (n, ni, no) = (self.n(), self.exp.n_in, self.exp.n_out);
+        let kind = self.exp.output;
+        let accel = kind == OutputKind::Acceleration;
+        let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
+        let slot = lay.slots[p];
+        let k = match slot {
+            Slot::A0(k) | Slot::A1(k) | Slot::B(k, _) | Slot::C(k, _) => k,
+        };
+        let m = &v[k];
+        let s = sample_with_sensitivities(m.a0, m.a1, self.exp.sample_time_s)?;
+        // The channel vectors of the signal (ψ = signal · channel) and, for ILAS b, of the
+        // mode's response (ψ also moves c = b).
+        let unit = |j: usize| (0..no).map(|q| if q == j { 1.0 } else { 0.0 }).collect::<Vec<f64>>();
+        let (chan, second): (Vec<f64>, Option<Vec<f64>>) = match slot {
+            Slot::A0(_) | Slot::A1(_) => (m.c.clone(), None),
+            Slot::B(_, l) => (m.c.clone(), (lay.structure == Structure::Ilas).then(|| unit(l))),
+            Slot::C(_, j) => (unit(j), None),
+        };
+        let wdot = |a: &[f64], b: &[f64]| a.iter().zip(b).zip(&rinv).map(|((x, y), w)| x * y * w).sum::<f64>();
+        let (mut q, mut x) = ([0.0; 2], [0.0; 2]);
+        // Σψe/R per channel vector, Σ signal², Σ signal·response, Σ response².
+        let (mut g1, mut g2, mut ss, mut sh, mut hh) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let uk = &self.exp.u[i * ni..(i + 1) * ni];
+            let ei = &e[i * no..(i + 1) * no];
+            let d: f64 = m.b.iter().zip(uk).map(|(b, u)| b * u).sum();
+            let h = sensed(kind, m.a0, m.a1, q, d);
+            let sig = match slot {
+                Slot::A0(_) | Slot::A1(_) => {
+                    let j = usize::from(matches!(slot, Slot::A1(_)));
+                    let y = sensed(kind, m.a0, m.a1, x, 0.0) - if accel { q[j] } else { 0.0 };
+                    let (ax, ajq) = (step(&s.a, x), step(&s.da[j], q));
+                    x = [ax[0] + ajq[0] + s.db[j][0] * d, ax[1] + ajq[1] + s.db[j][1] * d];
+                    y
+                }
+                Slot::B(_, l) => {
+                    let y = sensed(kind, m.a0, m.a1, x, uk[l]);
+                    let ax = step(&s.a, x);
+                    x = [ax[0] + s.b[0] * uk[l], ax[1] + s.b[1] * uk[l]];
+                    y
+                }
+                Slot::C(..) => h,
+            };
+            let aq = step(&s.a, q);
+            q = [aq[0] + s.b[0] * d, aq[1] + s.b[1] * d];
+            g1 += sig * wdot(&chan, ei);
+            ss += sig * sig;
+            if let Some(c2) = &second {
+                g2 += h * wdot(c2, ei);
+                sh += sig * h;
+                hh += h * h;
+            }
+        }
+        let nf = n as f64;
+        let mut grad = g1;
+        let mut curv = wdot(&chan, &chan) * ss;
+        if let Some(c2) = &second {
+            grad += g2;
+            curv += 2.0 * wdot(&chan, c2) * sh + wdot(c2, c2) * hh;
+        }
+        Ok((-grad / nf, curv / nf))
     }
 
     fn weighted_mean_square(&self, e: &[f64], w: &[f64]) -> f64 {
@@ -275,28 +461,43 @@ impl<'a> DataCriterion<'a> {
             }
         }
         let mut sig = Mat::<f64>::zeros(n, ns);
-        let mut e = Mat::<f64>::from_fn(n, no, |k, j| self.exp.y[k * no + j]);
+        // The residual row-major (as the value's), the signals of one mode at a time in
+        // plain columns, copied into `sig` for the Gram matrix.
+        let mut e = self.exp.y.clone();
+        let mut cols: Vec<Vec<f64>> = Vec::new();
         for (k, m) in v.iter().enumerate() {
             let s = sample_with_sensitivities(m.a0, m.a1, t)?;
+            let nb = if need_b[k] { ni } else { 0 };
+            let ncols = 1 + usize::from(need_a[k][0]) + usize::from(need_a[k][1]) + nb;
+            cols.resize_with(ncols, Vec::new);
+            for c in cols.iter_mut() {
+                c.clear();
+                c.resize(n, 0.0);
+            }
+            let (c0, rest) = cols.split_at_mut(1);
+            let (ca, cb) = rest.split_at_mut(ncols - 1 - nb);
+            let c0 = &mut c0[0];
             let (mut q, mut x0, mut x1) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-            let mut z = vec![[0.0f64; 2]; if need_b[k] { ni } else { 0 }];
+            let mut z = vec![[0.0f64; 2]; nb];
+            let accel = kind == OutputKind::Acceleration;
             for i in 0..n {
                 let uk = &self.exp.u[i * ni..(i + 1) * ni];
                 let d: f64 = m.b.iter().zip(uk).map(|(b, u)| b * u).sum();
                 let h = sensed(kind, m.a0, m.a1, q, d);
-                sig[(i, idx_s0[k])] = h;
-                for j in 0..no {
-                    e[(i, j)] -= m.c[j] * h;
+                c0[i] = h;
+                for (r, c) in e[i * no..(i + 1) * no].iter_mut().zip(&m.c) {
+                    *r -= c * h;
                 }
-                let accel = kind == OutputKind::Acceleration;
+                let mut a = 0;
                 if need_a[k][0] {
-                    sig[(i, idx_a[k][0])] = sensed(kind, m.a0, m.a1, x0, 0.0) - if accel { q[0] } else { 0.0 };
+                    ca[a][i] = sensed(kind, m.a0, m.a1, x0, 0.0) - if accel { q[0] } else { 0.0 };
+                    a += 1;
                 }
                 if need_a[k][1] {
-                    sig[(i, idx_a[k][1])] = sensed(kind, m.a0, m.a1, x1, 0.0) - if accel { q[1] } else { 0.0 };
+                    ca[a][i] = sensed(kind, m.a0, m.a1, x1, 0.0) - if accel { q[1] } else { 0.0 };
                 }
                 for (l, zl) in z.iter_mut().enumerate() {
-                    sig[(i, idx_b[k] + l)] = sensed(kind, m.a0, m.a1, *zl, uk[l]);
+                    cb[l][i] = sensed(kind, m.a0, m.a1, *zl, uk[l]);
                     let az = step(&s.a, *zl);
                     *zl = [az[0] + s.b[0] * uk[l], az[1] + s.b[1] * uk[l]];
                 }
@@ -306,7 +507,20 @@ impl<'a> DataCriterion<'a> {
                 x1 = [ax1[0] + a1q[0] + s.db[1][0] * d, ax1[1] + a1q[1] + s.db[1][1] * d];
                 q = [aq[0] + s.b[0] * d, aq[1] + s.b[1] * d];
             }
+            let mut put = |at: usize, c: &[f64]| sig.col_mut(at).copy_from(faer::ColRef::from_slice(c));
+            put(idx_s0[k], c0);
+            let mut a = 0;
+            for j in 0..2 {
+                if need_a[k][j] {
+                    put(idx_a[k][j], &ca[a]);
+                    a += 1;
+                }
+            }
+            for (l, c) in cb.iter().enumerate() {
+                put(idx_b[k] + l, c);
+            }
         }
+        let e = faer::MatRef::from_row_major_slice(&e, n, no).to_owned();
         let gram = sig.transpose() * &sig;
         let cross = sig.transpose() * &e;
         let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
@@ -501,7 +715,7 @@ impl<'a> DataCriterion<'a> {
         let t = self.exp.sample_time_s;
         let wd = Mat::<f64>::identity(ni, ni) * (w0 / t);
         let rd = Mat::<f64>::from_fn(no, no, |i, j| if i == j { self.r_d[i] } else { 0.0 });
-        let kf = kalman_steady(&a, &b, &c, &wd, &rd)?;
+        let kf = kalman_steady(&a, &b, &c, &wd, &rd, Condition::Skip)?;
         let (p, s, l, abar) = (&kf.sigma, &kf.s, &kf.predictor_gain, &kf.closed_loop);
         let not_pd = || MleError::InvalidModel("the innovation covariance S is not positive definite".into());
         let llt = s.llt(faer::Side::Lower).map_err(|_| not_pd())?;
@@ -530,22 +744,6 @@ impl<'a> DataCriterion<'a> {
         // steps; the gains of the current step in row-major form either way.
         let mut tv = from_rest.then(|| TvFilter::new(&a, &b, &c, &derivs[..np], w0 / t, &self.r_d));
         let (p_ss, dp_ss): (Vec<f64>, Vec<Vec<f64>>) = (row_major(p), dps.iter().map(row_major).collect());
-        let mut n_tr = 0usize;
-        let mut value_tr = 0.0;
-        let mut grad_tr = vec![0.0; np];
-        let mut hess_tr = Mat::<f64>::zeros(np, np);
-        let mut xh = vec![0.0; ns];
-        let mut xi = vec![vec![0.0; ns]; np];
-        let mut de = vec![vec![0.0; no]; np];
-        let mut innov = Vec::with_capacity(n * no);
-        let mut e = vec![0.0; no];
-        let mut se = vec![0.0; no];
-        let mut ee = Mat::<f64>::zeros(no, no);
-        let mut ee_rest = Mat::<f64>::zeros(no, no);
-        let mut g1 = vec![0.0; np];
-        let mut hgn = Mat::<f64>::zeros(np, np);
-        let mut sde = vec![vec![0.0; no]; np];
-        let mut xn = vec![0.0; ns];
         let steady = Gains {
             l: row_major(l),
             sinv: row_major(&sinv),
@@ -554,122 +752,45 @@ impl<'a> DataCriterion<'a> {
             sds: ds.iter().map(|x| row_major(&(&sinv * x))).collect(),
             log_det_half: log_det,
         };
-        for k in 0..n {
-            let uk = &self.exp.u[k * ni..(k + 1) * ni];
-            let yk = &self.exp.y[k * no..(k + 1) * no];
-            if let Some(f) = tv.as_mut() {
-                f.gains().map_err(|_| not_pd())?;
-            }
-            let gk = tv.as_ref().map_or(&steady, |f| &f.g);
-            let transient = tv.is_some();
-            for r in 0..no {
-                let mut x = yk[r];
-                for j in 0..ns {
-                    x -= c[(r, j)] * xh[j];
-                }
-                for j in 0..ni {
-                    x -= d[(r, j)] * uk[j];
-                }
-                e[r] = x;
-            }
-            innov.extend_from_slice(&e);
-            for r in 0..no {
-                for q in 0..no {
-                    ee[(r, q)] += e[r] * e[q];
-                    if !transient {
-                        ee_rest[(r, q)] += e[r] * e[q];
-                    }
-                }
-            }
-            if transient {
-                for (r, x) in se.iter_mut().enumerate() {
-                    *x = (0..no).map(|q| gk.sinv[r * no + q] * e[q]).sum();
-                }
-                value_tr += gk.log_det_half + 0.5 * se.iter().zip(&e).map(|(x, y)| x * y).sum::<f64>();
-            }
-            if np > 0 {
-                // ∂e = −C ξ − dC x̂ − dD u
-                for (pi, [_, _, dc, dd]) in derivs.iter().enumerate().take(np) {
-                    for r in 0..no {
-                        let mut x = 0.0;
-                        for j in 0..ns {
-                            x -= c[(r, j)] * xi[pi][j] + dc[(r, j)] * xh[j];
-                        }
-                        for j in 0..ni {
-                            x -= dd[(r, j)] * uk[j];
-                        }
-                        de[pi][r] = x;
-                    }
-                    for (r, x) in sde[pi].iter_mut().enumerate() {
-                        *x = (0..no).map(|q| gk.sinv[r * no + q] * de[pi][q]).sum();
-                    }
-                    let g = (0..no).map(|r| sde[pi][r] * e[r]).sum::<f64>();
-                    if transient {
-                        // ½ tr(S⁻¹∂S) + eᵀS⁻¹∂e − ½ (S⁻¹e)ᵀ ∂S (S⁻¹e)
-                        let dsp = &gk.ds[pi];
-                        let quad: f64 = (0..no)
-                            .map(|r| se[r] * (0..no).map(|q| dsp[r * no + q] * se[q]).sum::<f64>())
-                            .sum();
-                        let trace: f64 = (0..no).map(|r| gk.sds[pi][r * no + r]).sum();
-                        grad_tr[pi] += 0.5 * trace + g - 0.5 * quad;
-                    } else {
-                        g1[pi] += g;
-                    }
-                }
-                for p1 in 0..np {
-                    for p2 in p1..np {
-                        let x = (0..no).map(|r| sde[p1][r] * de[p2][r]).sum::<f64>();
-                        if transient {
-                            let (x1, x2) = (&gk.sds[p1], &gk.sds[p2]);
-                            let t12: f64 = (0..no)
-                                .map(|i| (0..no).map(|j| x1[i * no + j] * x2[j * no + i]).sum::<f64>())
-                                .sum();
-                            hess_tr[(p1, p2)] += x + 0.5 * t12;
-                        } else {
-                            hgn[(p1, p2)] += x;
-                        }
-                    }
-                }
-                // ξ' = A ξ + dA x̂ + dB u + dL e + L ∂e
-                for (pi, [da, db, _, _]) in derivs.iter().enumerate().take(np) {
-                    for r in 0..ns {
-                        let mut x = 0.0;
-                        for j in 0..ns {
-                            x += a[(r, j)] * xi[pi][j] + da[(r, j)] * xh[j];
-                        }
-                        for j in 0..ni {
-                            x += db[(r, j)] * uk[j];
-                        }
-                        for j in 0..no {
-                            x += gk.dl[pi][r * no + j] * e[j] + gk.l[r * no + j] * de[pi][j];
-                        }
-                        xn[r] = x;
-                    }
-                    xi[pi].copy_from_slice(&xn);
-                }
-            }
-            for r in 0..ns {
-                let mut x = 0.0;
-                for j in 0..ns {
-                    x += a[(r, j)] * xh[j];
-                }
-                for j in 0..ni {
-                    x += b[(r, j)] * uk[j];
-                }
-                for (j, ej) in e.iter().enumerate() {
-                    x += gk.l[r * no + j] * ej;
-                }
-                xn[r] = x;
-            }
-            xh.copy_from_slice(&xn);
-            if let Some(f) = tv.as_mut() {
-                n_tr += 1;
-                f.advance();
-                if f.settled(&p_ss, &dp_ss, 1e-12) {
-                    tv = None;
-                }
-            }
+        // The model and its derivatives row-major: the per-sample loop reads them by slices
+        // (the sums in the same order as over the matrices).
+        let model = FilterModel {
+            a: row_major(&a),
+            b: row_major(&b),
+            c: row_major(&c),
+            d: row_major(&d),
+            derivs: derivs
+                .iter()
+                .take(np)
+                .map(|[da, db, dc, dd]| [row_major(da), row_major(db), row_major(dc), row_major(dd)])
+                .collect(),
+        };
+        let mut pass = FilterPass::new((ns, ni, no), np, n);
+        // Small models (one mode, one input, one output: the roll axis) get their own
+        // copy of the loop with the dimensions known, so the inner loops unroll; the
+        // operations and their order are the same.
+        let (u, y) = (&self.exp.u, &self.exp.y);
+        let ss = (p_ss.as_slice(), dp_ss.as_slice());
+        match (ns, ni, no) {
+            (2, 1, 1) => pass.run_fixed::<2, 1, 1>(&model, &steady, &mut tv, ss, (u, y)),
+            (4, 1, 1) => pass.run_fixed::<4, 1, 1>(&model, &steady, &mut tv, ss, (u, y)),
+            dims => pass.run_any(dims, &model, &steady, &mut tv, ss, (u, y)),
         }
+        .map_err(|_| not_pd())?;
+        let FilterPass {
+            n_tr,
+            value_tr,
+            grad_tr,
+            hess_tr,
+            ee,
+            ee_rest,
+            g1,
+            hgn,
+            innov,
+            ..
+        } = pass;
+        let sq = |v: &[f64], k: usize| Mat::<f64>::from_fn(k, k, |i, j| v[i * k + j]);
+        let (ee, ee_rest, hess_tr, hgn) = (sq(&ee, no), sq(&ee_rest, no), sq(&hess_tr, np), sq(&hgn, np));
         let nf = n as f64;
         let n_ss = (n - n_tr) as f64;
         let value = (value_tr + n_ss * log_det + 0.5 * tr(&(&sinv * &ee_rest))) / nf;
@@ -768,17 +889,14 @@ impl<'a> DataCriterion<'a> {
             return f64::INFINITY;
         }
         match self.filter {
-            Filter::None => {
-                let v = self.layout.values(alpha);
-                match self.oe_residuals(&v) {
-                    Ok(e) => {
-                        let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
-                        let x = self.log_det_r() + 0.5 * self.weighted_mean_square(&e, &rinv);
-                        if x.is_finite() { x } else { f64::INFINITY }
-                    }
-                    Err(_) => f64::INFINITY,
+            Filter::None => match self.oe_residual_at(alpha) {
+                Ok(e) => {
+                    let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
+                    let x = self.log_det_r() + 0.5 * self.weighted_mean_square(&e, &rinv);
+                    if x.is_finite() { x } else { f64::INFINITY }
                 }
-            }
+                Err(_) => f64::INFINITY,
+            },
             Filter::Kalman { .. } => self
                 .kalman(alpha, false)
                 .map(|x| x.0.ev.value)
@@ -789,6 +907,12 @@ impl<'a> DataCriterion<'a> {
     }
 }
 
+/// Row `r` of the row-major `m` with `cols` columns.
+#[inline]
+fn row(m: &[f64], r: usize, cols: usize) -> &[f64] {
+    &m[r * cols..(r + 1) * cols]
+}
+
 /// `m` as a row-major vector.
 fn row_major(m: &Mat<f64>) -> Vec<f64> {
     (0..m.nrows())
@@ -797,15 +921,271 @@ fn row_major(m: &Mat<f64>) -> Vec<f64> {
 }
 
 /// `out` = `a` (n×k) · `b` (k×m), or · `b`ᵀ with `b` given m×k when `tb`; row-major.
+#[inline(always)]
 fn mul(out: &mut [f64], a: &[f64], b: &[f64], (n, k, m): (usize, usize, usize), tb: bool) {
-    for i in 0..n {
-        for j in 0..m {
-            let mut x = 0.0;
-            for l in 0..k {
-                x += a[i * k + l] * if tb { b[j * k + l] } else { b[l * m + j] };
+    let (out, a) = (&mut out[..n * m], &a[..n * k]);
+    if tb {
+        let b = &b[..m * k];
+        for (orow, arow) in out.chunks_exact_mut(m).zip(a.chunks_exact(k)) {
+            for (o, brow) in orow.iter_mut().zip(b.chunks_exact(k)) {
+                let mut x = 0.0;
+                for (al, bl) in arow.iter().zip(brow) {
+                    x += al * bl;
+                }
+                *o = x;
             }
-            out[i * m + j] = x;
         }
+    } else {
+        let b = &b[..k * m];
+        for (orow, arow) in out.chunks_exact_mut(m).zip(a.chunks_exact(k)) {
+            for (j, o) in orow.iter_mut().enumerate() {
+                let mut x = 0.0;
+                for (l, al) in arow.iter().enumerate() {
+                    x += al * b[l * m + j];
+                }
+                *o = x;
+            }
+        }
+    }
+}
+
+/// The identification model of one evaluation, row-major: $A$, $B$, $C$, $D$ and
+/// $\partial A$, $\partial B$, $\partial C$, $\partial D$ per parameter.
+struct FilterModel {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: Vec<f64>,
+    derivs: Vec<[Vec<f64>; 4]>,
+}
+
+/// The running sums and states of one pass of the Kalman filter over the record
+/// ([`DataCriterion`]'s filter likelihood), row-major.
+struct FilterPass {
+    /// Samples run with the time-varying filter.
+    n_tr: usize,
+    value_tr: f64,
+    grad_tr: Vec<f64>,
+    hess_tr: Vec<f64>,
+    xh: Vec<f64>,
+    xi: Vec<Vec<f64>>,
+    de: Vec<Vec<f64>>,
+    innov: Vec<f64>,
+    e: Vec<f64>,
+    se: Vec<f64>,
+    ee: Vec<f64>,
+    ee_rest: Vec<f64>,
+    g1: Vec<f64>,
+    hgn: Vec<f64>,
+    sde: Vec<Vec<f64>>,
+    xn: Vec<f64>,
+}
+
+impl FilterPass {
+    fn new((ns, _, no): (usize, usize, usize), np: usize, n: usize) -> Self {
+        FilterPass {
+            n_tr: 0,
+            value_tr: 0.0,
+            grad_tr: vec![0.0; np],
+            hess_tr: vec![0.0; np * np],
+            xh: vec![0.0; ns],
+            xi: vec![vec![0.0; ns]; np],
+            de: vec![vec![0.0; no]; np],
+            innov: Vec::with_capacity(n * no),
+            e: vec![0.0; no],
+            se: vec![0.0; no],
+            ee: vec![0.0; no * no],
+            ee_rest: vec![0.0; no * no],
+            g1: vec![0.0; np],
+            hgn: vec![0.0; np * np],
+            sde: vec![vec![0.0; no]; np],
+            xn: vec![0.0; ns],
+        }
+    }
+
+    /// [`Self::run`] for dimensions known at compile time (the loops unroll).
+    #[inline(never)]
+    fn run_fixed<const NS: usize, const NI: usize, const NO: usize>(
+        &mut self,
+        model: &FilterModel,
+        steady: &Gains,
+        tv: &mut Option<TvFilter>,
+        ss: (&[f64], &[Vec<f64>]),
+        uy: (&[f64], &[f64]),
+    ) -> Result<(), ()> {
+        self.run((NS, NI, NO), model, steady, tv, ss, uy)
+    }
+
+    #[inline(never)]
+    fn run_any(
+        &mut self,
+        dims: (usize, usize, usize),
+        model: &FilterModel,
+        steady: &Gains,
+        tv: &mut Option<TvFilter>,
+        ss: (&[f64], &[Vec<f64>]),
+        uy: (&[f64], &[f64]),
+    ) -> Result<(), ()> {
+        self.run(dims, model, steady, tv, ss, uy)
+    }
+
+    /// The filter over the record `(u, y)`: the time-varying filter `tv` while it runs
+    /// (until it settles on the steady state `ss`), then the steady gains. `dims` =
+    /// (states, inputs, outputs); always inlined, so a call with constant `dims` gets
+    /// loops of known length.
+    #[inline(always)]
+    fn run(
+        &mut self,
+        (ns, ni, no): (usize, usize, usize),
+        model: &FilterModel,
+        steady: &Gains,
+        tv: &mut Option<TvFilter>,
+        ss: (&[f64], &[Vec<f64>]),
+        (u, y): (&[f64], &[f64]),
+    ) -> Result<(), ()> {
+        let np = model.derivs.len();
+        let n = u.len() / ni.max(1);
+        let (am, bm, cm, dm) = (&model.a, &model.b, &model.c, &model.d);
+        let FilterPass {
+            n_tr,
+            value_tr,
+            grad_tr,
+            hess_tr,
+            xh,
+            xi,
+            de,
+            innov,
+            e,
+            se,
+            ee,
+            ee_rest,
+            g1,
+            hgn,
+            sde,
+            xn,
+        } = self;
+        for k in 0..n {
+            let uk = &u[k * ni..(k + 1) * ni];
+            let yk = &y[k * no..(k + 1) * no];
+            if let Some(f) = tv.as_mut() {
+                f.gains((ns, ni, no))?;
+            }
+            let gk = tv.as_ref().map_or(steady, |f| &f.g);
+            let transient = tv.is_some();
+            for r in 0..no {
+                let mut x = yk[r];
+                for (cj, xj) in row(cm, r, ns).iter().zip(xh.iter()) {
+                    x -= cj * xj;
+                }
+                for (dj, uj) in row(dm, r, ni).iter().zip(uk) {
+                    x -= dj * uj;
+                }
+                e[r] = x;
+            }
+            innov.extend_from_slice(&e[..no]);
+            for r in 0..no {
+                for q in 0..no {
+                    ee[r * no + q] += e[r] * e[q];
+                    if !transient {
+                        ee_rest[r * no + q] += e[r] * e[q];
+                    }
+                }
+            }
+            if transient {
+                for (r, x) in se.iter_mut().enumerate() {
+                    *x = (0..no).map(|q| gk.sinv[r * no + q] * e[q]).sum();
+                }
+                *value_tr += gk.log_det_half + 0.5 * se.iter().zip(e.iter()).map(|(x, y)| x * y).sum::<f64>();
+            }
+            if np > 0 {
+                // ∂e = −C ξ − dC x̂ − dD u
+                for pi in 0..np {
+                    let [_, _, dc, dd] = &model.derivs[pi];
+                    for r in 0..no {
+                        let mut x = 0.0;
+                        let (cr, dcr) = (row(cm, r, ns), row(dc, r, ns));
+                        for j in 0..ns {
+                            x -= cr[j] * xi[pi][j] + dcr[j] * xh[j];
+                        }
+                        for (dj, uj) in row(dd, r, ni).iter().zip(uk) {
+                            x -= dj * uj;
+                        }
+                        de[pi][r] = x;
+                    }
+                    for (r, x) in sde[pi].iter_mut().enumerate() {
+                        *x = (0..no).map(|q| gk.sinv[r * no + q] * de[pi][q]).sum();
+                    }
+                    let g = (0..no).map(|r| sde[pi][r] * e[r]).sum::<f64>();
+                    if transient {
+                        // ½ tr(S⁻¹∂S) + eᵀS⁻¹∂e − ½ (S⁻¹e)ᵀ ∂S (S⁻¹e)
+                        let dsp = &gk.ds[pi];
+                        let quad: f64 = (0..no)
+                            .map(|r| se[r] * (0..no).map(|q| dsp[r * no + q] * se[q]).sum::<f64>())
+                            .sum();
+                        let trace: f64 = (0..no).map(|r| gk.sds[pi][r * no + r]).sum();
+                        grad_tr[pi] += 0.5 * trace + g - 0.5 * quad;
+                    } else {
+                        g1[pi] += g;
+                    }
+                }
+                for p1 in 0..np {
+                    for p2 in p1..np {
+                        let x = (0..no).map(|r| sde[p1][r] * de[p2][r]).sum::<f64>();
+                        if transient {
+                            let (x1, x2) = (&gk.sds[p1], &gk.sds[p2]);
+                            let t12: f64 = (0..no)
+                                .map(|i| (0..no).map(|j| x1[i * no + j] * x2[j * no + i]).sum::<f64>())
+                                .sum();
+                            hess_tr[p1 * np + p2] += x + 0.5 * t12;
+                        } else {
+                            hgn[p1 * np + p2] += x;
+                        }
+                    }
+                }
+                // ξ' = A ξ + dA x̂ + dB u + dL e + L ∂e
+                for pi in 0..np {
+                    let [da, db, _, _] = &model.derivs[pi];
+                    for r in 0..ns {
+                        let mut x = 0.0;
+                        let (ar, dar) = (row(am, r, ns), row(da, r, ns));
+                        for j in 0..ns {
+                            x += ar[j] * xi[pi][j] + dar[j] * xh[j];
+                        }
+                        for (bj, uj) in row(db, r, ni).iter().zip(uk) {
+                            x += bj * uj;
+                        }
+                        let (dlr, lr) = (row(&gk.dl[pi], r, no), row(&gk.l, r, no));
+                        for j in 0..no {
+                            x += dlr[j] * e[j] + lr[j] * de[pi][j];
+                        }
+                        xn[r] = x;
+                    }
+                    xi[pi][..ns].copy_from_slice(&xn[..ns]);
+                }
+            }
+            for r in 0..ns {
+                let mut x = 0.0;
+                for (aj, xj) in row(am, r, ns).iter().zip(xh.iter()) {
+                    x += aj * xj;
+                }
+                for (bj, uj) in row(bm, r, ni).iter().zip(uk) {
+                    x += bj * uj;
+                }
+                for (lj, ej) in row(&gk.l, r, no).iter().zip(e.iter()) {
+                    x += lj * ej;
+                }
+                xn[r] = x;
+            }
+            xh[..ns].copy_from_slice(&xn[..ns]);
+            if let Some(f) = tv.as_mut() {
+                *n_tr += 1;
+                f.advance((ns, ni, no));
+                if f.settled(ss.0, ss.1, 1e-12) {
+                    *tv = None;
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -877,9 +1257,12 @@ impl TvFilter {
         }
     }
 
-    /// $S_k$, $S_k^{-1}$ (Cholesky), $L_k = AP_kC^TS_k^{-1}$ and their derivatives.
-    fn gains(&mut self) -> Result<(), ()> {
-        let (ns, _, no) = self.dims;
+    /// $S_k$, $S_k^{-1}$ (Cholesky), $L_k = AP_kC^TS_k^{-1}$ and their derivatives;
+    /// `dims` are the filter's (states, inputs, outputs), given by the caller so that
+    /// an inlined call with constants has loops of known length.
+    #[inline(always)]
+    fn gains(&mut self, (ns, _, no): (usize, usize, usize)) -> Result<(), ()> {
+        debug_assert_eq!((ns, no), (self.dims.0, self.dims.2));
         let [pct, dpct, t1, t2, t3, x, y] = &mut self.scratch;
         mul(pct, &self.p, &self.c, (ns, ns, no), true);
         mul(&mut self.s, &self.c, pct, (no, ns, no), false);
@@ -957,9 +1340,10 @@ impl TvFilter {
     }
 
     /// $P_{k+1} = AP_kA^T + BW_dB^T - L_kS_kL_k^T$ and its derivatives (the gains of
-    /// [`Self::gains`] at $P_k$).
-    fn advance(&mut self) {
-        let (ns, ni, no) = self.dims;
+    /// [`Self::gains`] at $P_k$); `dims` as for [`Self::gains`].
+    #[inline(always)]
+    fn advance(&mut self, (ns, ni, no): (usize, usize, usize)) {
+        debug_assert_eq!((ns, ni, no), self.dims);
         let [pat, apat, xm, um, vm, ym] = &mut self.m;
         let tmp = &mut self.scratch[0];
         mul(pat, &self.p, &self.a, (ns, ns, ns), true);
@@ -1079,6 +1463,12 @@ impl Criterion for DataCriterion<'_> {
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
         if !self.layout.in_domain(alpha) {
             return (0.0, 0.0);
+        }
+        if self.filter == Filter::None {
+            return match self.oe_partial(alpha, p) {
+                Ok((g, h)) => (g, if curvature { h } else { 0.0 }),
+                Err(_) => (0.0, 0.0),
+            };
         }
         // Only parameter p's sensitivity filter: a layout with that slot alone.
         let mut one = self.clone();

@@ -138,13 +138,91 @@ pub fn remnant_bins(omegas: &[f64], record_s: f64) -> Vec<Vec<f64>> {
 /// averaged for the remnant.
 const REMNANT_BINS: usize = 4;
 
+/// A dense matrix copied row-major, for the inner loop of [`one_run`].
+struct Rows {
+    a: Vec<f64>,
+    cols: usize,
+}
+
+impl Rows {
+    fn of(m: &Mat<f64>) -> Self {
+        Rows {
+            a: (0..m.nrows())
+                .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+                .collect(),
+            cols: m.ncols(),
+        }
+    }
+
+    #[inline]
+    fn row(&self, i: usize) -> &[f64] {
+        &self.a[i * self.cols..(i + 1) * self.cols]
+    }
+}
+
+/// $\sum_j r_j x_j$ in index order (the order of the sums this module always used, so the
+/// experiment's numbers do not depend on how the loop is written).
+#[inline]
+fn dot(r: &[f64], x: &[f64]) -> f64 {
+    r.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+}
+
+/// The matrices [`one_run`] multiplies by at every step, row-major.
+struct StepMatrices {
+    e_tau: Rows,
+    lambda: Rows,
+    pred_last: Rows,
+    gam: Rows,
+    phi: Rows,
+    c_obs: Rows,
+    c_err: Rows,
+    c_cmd: Rows,
+    b_e: Rows,
+    k_f: Rows,
+    phi_f: Rows,
+    gam_f: Rows,
+    noise: Rows,
+}
+
+impl StepMatrices {
+    fn new(task: &Task, sol: &Solution, disc: &Disc) -> Self {
+        StepMatrices {
+            e_tau: Rows::of(&disc.e_tau),
+            lambda: Rows::of(&sol.lambda),
+            pred_last: Rows::of(&disc.pred_last),
+            gam: Rows::of(&disc.gam),
+            phi: Rows::of(&disc.phi),
+            c_obs: Rows::of(&task.c_obs),
+            c_err: Rows::of(&task.c_err),
+            c_cmd: Rows::of(&task.c_cmd),
+            b_e: Rows::of(&sol.b_e),
+            k_f: Rows::of(&sol.k_f),
+            phi_f: Rows::of(&disc.phi_f),
+            gam_f: Rows::of(&disc.gam_f),
+            noise: Rows::of(&disc.noise),
+        }
+    }
+}
+
+/// Normal deviates one step of [`one_run`] draws: `n + n_y` rounded up to whole pairs.
+fn pairs_per_step(task: &Task) -> usize {
+    (task.n() + task.n_y()).div_ceil(2)
+}
+
+/// Words of the ChaCha stream one [`one_run`] consumes: two `f64` per normal pair, two
+/// 32-bit words per `f64`.
+fn words_per_run(task: &Task, st: &Settings) -> u128 {
+    let steps = (st.warmup_s / st.dt_s).round() as u128 + (st.record_s / st.dt_s).round() as u128;
+    steps * pairs_per_step(task) as u128 * 4
+}
+
 #[allow(clippy::too_many_arguments)]
 fn one_run(
     task: &Task,
     sol: &Solution,
     st: &Settings,
     d: usize,
-    disc: &Disc,
+    mx: &StepMatrices,
     cmd: &Command<'_>,
     rng: &mut ChaCha8Rng,
     omegas: &[f64],
@@ -158,11 +236,15 @@ fn one_run(
     let warm = (st.warmup_s / dt).round() as usize;
     let rec = (st.record_s / dt).round() as usize;
     let mut chi = vec![0.0; n];
+    let mut next = vec![0.0; n];
     let mut p = vec![0.0; n];
+    let mut pn = vec![0.0; n];
     let hist_len = d + 1;
-    let mut chi_hist = vec![vec![0.0; n]; hist_len];
-    let mut uc_hist = vec![vec![0.0; m]; hist_len];
-    let mut acc = Mat::<f64>::zeros(n, n);
+    // Ring buffers of χ and u_c over the delay, slot k mod (d+1).
+    let mut chi_hist = vec![0.0; n * hist_len];
+    let mut uc_hist = vec![0.0; m * hist_len];
+    let zeros_m = vec![0.0; m];
+    let mut acc = vec![0.0; n * n];
     // Fourier sums at the input bins and their neighbours.
     let d_om = 2.0 * std::f64::consts::PI / st.record_s;
     let mut bins: Vec<f64> = Vec::new();
@@ -180,7 +262,12 @@ fn one_run(
     let mut z = vec![0.0; n];
     let mut zp = vec![0.0; n];
     let mut zp_next = vec![0.0; n];
-    let mut normals = Vec::with_capacity(n + ny);
+    let mut xh = vec![0.0; n];
+    let mut uc = vec![0.0; m];
+    let mut w = vec![0.0; n];
+    let mut y = vec![0.0; ny];
+    let pairs = pairs_per_step(task);
+    let mut normals = vec![0.0; 2 * pairs];
     for k in 0..(warm + rec) {
         let t = k as f64 * dt;
         if let Command::Sines { omega, amp, phase } = cmd {
@@ -195,65 +282,50 @@ fn one_run(
                 chi[1] = thd;
             }
         }
-        // History: slot k mod (d+1).
         let slot = k % hist_len;
-        chi_hist[slot].copy_from_slice(&chi);
+        chi_hist[slot * n..(slot + 1) * n].copy_from_slice(&chi);
         // Predictor and commanded control.
-        let mut xh = vec![0.0; n];
         for i in 0..n {
-            xh[i] = (0..n).map(|j| disc.e_tau[(i, j)] * p[j]).sum::<f64>() + zp[i];
+            xh[i] = dot(mx.e_tau.row(i), &p) + zp[i];
         }
-        let uc: Vec<f64> = (0..m)
-            .map(|c| -(0..n).map(|j| sol.lambda[(c, j)] * xh[j]).sum::<f64>())
-            .collect();
-        uc_hist[slot].copy_from_slice(&uc);
+        for c in 0..m {
+            uc[c] = -dot(mx.lambda.row(c), &xh);
+        }
+        uc_hist[slot * m..(slot + 1) * m].copy_from_slice(&uc);
+        let lag = (k >= d).then(|| (k - d) % hist_len);
+        let uc_d: &[f64] = lag.map_or(&zeros_m, |s| &uc_hist[s * m..(s + 1) * m]);
         // Predictor sum z_k = Σ_{j=1}^{d} e^{A(j−1)Δt}Γu_{c,k−j}, advanced recursively:
         // z_{k+1} = Γu_{c,k} + Φ(z_k − e^{A(d−1)Δt}Γu_{c,k−d}).
         if d > 0 {
-            let old: Vec<f64> = if k >= d {
-                uc_hist[(k - d) % hist_len].clone()
-            } else {
-                vec![0.0; m]
-            };
-            let w: Vec<f64> = (0..n)
-                .map(|i| zp[i] - (0..m).map(|c| disc.pred_last[(i, c)] * old[c]).sum::<f64>())
-                .collect();
+            for i in 0..n {
+                w[i] = zp[i] - dot(mx.pred_last.row(i), uc_d);
+            }
             for (i, zn) in zp_next.iter_mut().enumerate() {
-                *zn = (0..m).map(|c| disc.gam[(i, c)] * uc[c]).sum::<f64>()
-                    + (0..n).map(|j| disc.phi[(i, j)] * w[j]).sum::<f64>();
+                *zn = dot(mx.gam.row(i), &uc) + dot(mx.phi.row(i), &w);
             }
         }
         // Delayed observation.
-        let delayed = if k >= d {
-            &chi_hist[(k - d) % hist_len]
-        } else {
-            &chi_hist[slot]
-        };
-        normals.clear();
-        while normals.len() < n + ny {
+        for pr in 0..pairs {
             let (a, b) = normal_pair(rng);
-            normals.push(a);
-            normals.push(b);
+            normals[2 * pr] = a;
+            normals[2 * pr + 1] = b;
         }
-        let y: Vec<f64> = (0..ny)
-            .map(|i| {
-                if k >= d {
-                    (0..n).map(|j| task.c_obs[(i, j)] * delayed[j]).sum::<f64>() + vy_sd[i] * normals[n + i]
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        for i in 0..ny {
+            y[i] = match lag {
+                Some(s) => dot(mx.c_obs.row(i), &chi_hist[s * n..(s + 1) * n]) + vy_sd[i] * normals[n + i],
+                None => 0.0,
+            };
+        }
         // Record.
         if k >= warm {
             for j in 0..n {
                 for i in 0..n {
-                    acc[(i, j)] += chi[i] * chi[j];
+                    acc[i * n + j] += chi[i] * chi[j];
                 }
             }
-            let e: f64 = (0..n).map(|j| task.c_err[(0, j)] * chi[j]).sum();
+            let e = dot(mx.c_err.row(0), &chi);
             let u = chi[u0];
-            let c: f64 = (0..n).map(|j| task.c_cmd[(0, j)] * chi[j]).sum();
+            let c = dot(mx.c_cmd.row(0), &chi);
             for b in 0..nb {
                 f_u[b] += ph[b] * (u * dt);
                 f_e[b] += ph[b] * (e * dt);
@@ -262,38 +334,25 @@ fn one_run(
             }
         }
         // Filter: p ← Φ_f p + Γ_f (B u_c(k−d) + K_f y).
-        let uc_d = if k >= d {
-            uc_hist[(k - d) % hist_len].clone()
-        } else {
-            vec![0.0; m]
-        };
         for (i, zi) in z.iter_mut().enumerate() {
-            *zi = (0..m).map(|c| sol.b_e[(i, c)] * uc_d[c]).sum::<f64>()
-                + (0..ny).map(|c| sol.k_f[(i, c)] * y[c]).sum::<f64>();
+            *zi = dot(mx.b_e.row(i), uc_d) + dot(mx.k_f.row(i), &y);
         }
-        let pn: Vec<f64> = (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| disc.phi_f[(i, j)] * p[j] + disc.gam_f[(i, j)] * z[j])
-                    .sum()
-            })
-            .collect();
-        p = pn;
+        for (i, x) in pn.iter_mut().enumerate() {
+            let (rf, rg) = (mx.phi_f.row(i), mx.gam_f.row(i));
+            *x = (0..n).map(|j| rf[j] * p[j] + rg[j] * z[j]).sum();
+        }
+        std::mem::swap(&mut p, &mut pn);
         std::mem::swap(&mut zp, &mut zp_next);
         // Truth.
-        let mut next: Vec<f64> = (0..n)
-            .map(|i| {
-                (0..n).map(|j| disc.phi[(i, j)] * chi[j]).sum::<f64>()
-                    + (0..m).map(|c| disc.gam[(i, c)] * uc[c]).sum::<f64>()
-                    + (0..n).map(|j| disc.noise[(i, j)] * normals[j]).sum::<f64>()
-            })
-            .collect();
+        for (i, x) in next.iter_mut().enumerate() {
+            *x = dot(mx.phi.row(i), &chi) + dot(mx.gam.row(i), &uc) + dot(mx.noise.row(i), &normals[..n]);
+        }
         if matches!(cmd, Command::Sines { .. }) {
             next[..nc].fill(0.0);
         }
-        chi = next;
+        std::mem::swap(&mut chi, &mut next);
     }
-    let second_moment = acc * (1.0 / rec as f64);
+    let second_moment = Mat::from_fn(n, n, |i, j| acc[i * n + j]) * (1.0 / rec as f64);
     let per = 1 + REMNANT_BINS;
     // Cross-spectra with the command at the input bins: Φ_cu, Φ_cε (×T).
     let cross = (0..omegas.len())
@@ -421,8 +480,86 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, (var / n).sqrt())
 }
 
+/// Everything [`run`] reads, as bits: two calls with equal keys compute the same
+/// experiment.
+fn key(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Vec<u64> {
+    let mut k: Vec<u64> = Vec::new();
+    let mut mat = |m: &Mat<f64>| {
+        k.push(m.nrows() as u64);
+        k.push(m.ncols() as u64);
+        for j in 0..m.ncols() {
+            for i in 0..m.nrows() {
+                k.push(m[(i, j)].to_bits());
+            }
+        }
+    };
+    for m in [
+        &task.a_c,
+        &task.d_c,
+        &task.w_c,
+        &task.a_p,
+        &task.b_p,
+        &task.c_obs,
+        &task.c_cmd,
+        &task.c_err,
+        &sol.a_e,
+        &sol.b_e,
+        &sol.k_f,
+        &sol.lambda,
+    ] {
+        mat(m);
+    }
+    k.extend(sol.v_y.iter().chain(&sol.v_m).map(|x| x.to_bits()));
+    k.push(u64::MAX);
+    k.extend([sol.tau_s, st.dt_s, st.record_s, st.warmup_s].map(f64::to_bits));
+    k.extend([
+        st.runs as u64,
+        st.seed,
+        matches!(sol.delay, super::model::DelayModel::Exact) as u64,
+    ]);
+    k.extend(omegas.iter().map(|w| w.to_bits()));
+    k
+}
+
+type Shared = std::sync::Arc<std::sync::OnceLock<Result<Measured, OcmError>>>;
+
+/// Experiments computed in this process, most recent last (at most [`MEMO_SIZE`]).
+static MEMO: std::sync::Mutex<Vec<(Vec<u64>, Shared)>> = std::sync::Mutex::new(Vec::new());
+const MEMO_SIZE: usize = 16;
+
 /// Runs the experiment for the operator `sol` on `task` at input frequencies `omegas`.
+///
+/// The experiment is a deterministic function of its inputs, and several catalogue items
+/// identify from the same one (OCM Tables 1 and 2, the describing-function figures, the
+/// round trip and seed 1 of the Monte Carlo all use the printed frequency-match operator
+/// with the default design): an experiment already computed in this process is returned
+/// again instead of simulated twice.
 pub fn run(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result<Measured, OcmError> {
+    let k = key(task, sol, st, omegas);
+    let cell: Shared = {
+        let mut memo = MEMO.lock().unwrap_or_else(|p| p.into_inner());
+        match memo.iter().position(|(x, _)| *x == k) {
+            Some(i) => {
+                let e = memo.remove(i);
+                let c = e.1.clone();
+                memo.push(e);
+                c
+            }
+            None => {
+                if memo.len() >= MEMO_SIZE {
+                    memo.remove(0);
+                }
+                let c = Shared::default();
+                memo.push((k, c.clone()));
+                c
+            }
+        }
+    };
+    cell.get_or_init(|| simulate(task, sol, st, omegas)).clone()
+}
+
+/// [`run`] without the memo.
+fn simulate(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result<Measured, OcmError> {
     if !(st.dt_s > 0.0 && st.dt_s <= 0.05 && st.record_s >= 10.0 && st.runs >= 2 && st.warmup_s >= 0.0) {
         return Err(OcmError::Domain {
             field: "experiment".into(),
@@ -442,26 +579,42 @@ pub fn run(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result
     let disc_r = discretise(task, sol, st.dt_s, d, true)?;
     let disc_s = discretise(task, sol, st.dt_s, d, false)?;
     let amp = sine_amplitudes(task, omegas);
-    let mut rng = ChaCha8Rng::seed_from_u64(st.seed);
-    let mut covs = Vec::new();
-    let mut dfs: Vec<RunSpectra> = Vec::new();
-    for _ in 0..st.runs {
-        let r = one_run(task, sol, st, d, &disc_r, &Command::Random, &mut rng, omegas);
-        covs.push(r.second_moment);
-        let phase: Vec<f64> = (0..omegas.len())
-            .map(|_| {
-                use rand::RngExt;
-                rng.random::<f64>() * 2.0 * std::f64::consts::PI
+    let (mx_r, mx_s) = (
+        StepMatrices::new(task, sol, &disc_r),
+        StepMatrices::new(task, sol, &disc_s),
+    );
+    // One seeded stream for the whole experiment, consumed run by run: the random-command
+    // run, the sum-of-sines phases, the sum-of-sines run. Every run consumes a fixed
+    // number of words, so each pair of runs starts at a known position of the stream and
+    // the pairs run in parallel with the numbers of a sequential run.
+    let run_words = words_per_run(task, st);
+    let pair_words = 2 * run_words + 2 * omegas.len() as u128;
+    let pairs: Vec<(Mat<f64>, RunSpectra)> = {
+        use rayon::prelude::*;
+        (0..st.runs)
+            .into_par_iter()
+            .map(|r| {
+                let mut rng = ChaCha8Rng::seed_from_u64(st.seed);
+                rng.set_word_pos(r as u128 * pair_words);
+                let cov = one_run(task, sol, st, d, &mx_r, &Command::Random, &mut rng, omegas);
+                let phase: Vec<f64> = (0..omegas.len())
+                    .map(|_| {
+                        use rand::RngExt;
+                        rng.random::<f64>() * 2.0 * std::f64::consts::PI
+                    })
+                    .collect();
+                let cmd = Command::Sines {
+                    omega: omegas,
+                    amp: &amp,
+                    phase,
+                };
+                let sines = one_run(task, sol, st, d, &mx_s, &cmd, &mut rng, omegas);
+                debug_assert_eq!(rng.get_word_pos(), (r as u128 + 1) * pair_words);
+                (cov.second_moment, (sines.cross, sines.remnant))
             })
-            .collect();
-        let cmd = Command::Sines {
-            omega: omegas,
-            amp: &amp,
-            phase,
-        };
-        let r = one_run(task, sol, st, d, &disc_s, &cmd, &mut rng, omegas);
-        dfs.push((r.cross, r.remnant));
-    }
+            .collect()
+    };
+    let (covs, dfs): (Vec<Mat<f64>>, Vec<RunSpectra>) = pairs.into_iter().unzip();
     let mut mean = vec![vec![0.0; n]; n];
     let mut sigma = vec![vec![0.0; n]; n];
     for i in 0..n {
@@ -527,4 +680,95 @@ pub fn run(task: &Task, sol: &Solution, st: &Settings, omegas: &[f64]) -> Result
         },
         amplitudes: amp,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ocm::model::{Conventions, Params, solve};
+
+    fn operator() -> Params {
+        Params {
+            tau_s: 0.13,
+            tau_n_s: vec![0.09],
+            q: vec![2380.0, 377.0, 0.0, 0.0],
+            obs_noise_db: vec![-11.0, -10.0, -7.0, -10.0],
+            motor_noise_db: vec![-18.0],
+        }
+    }
+    use crate::ocm::tasks::{Plant, input_frequencies, pursuit};
+
+    fn short_settings() -> Settings {
+        Settings {
+            dt_s: 0.005,
+            record_s: 10.0,
+            warmup_s: 1.0,
+            runs: 3,
+            seed: 7,
+        }
+    }
+
+    /// The runs in parallel equal the runs in sequence on one stream (bit for bit): each run
+    /// consumes exactly [`words_per_run`] words.
+    #[test]
+    fn parallel_runs_equal_one_sequential_stream() {
+        let task = pursuit(Plant::Integrator, 1.0);
+        let sol = solve(&task, &operator(), &Conventions::default()).unwrap();
+        let st = short_settings();
+        let om = input_frequencies(st.record_s);
+        let d = (sol.tau_s / st.dt_s).round() as usize;
+        let ex = simulate(&task, &sol, &st, &om).unwrap();
+        let (dr, ds) = (
+            discretise(&task, &sol, st.dt_s, d, true).unwrap(),
+            discretise(&task, &sol, st.dt_s, d, false).unwrap(),
+        );
+        let (mr, ms) = (StepMatrices::new(&task, &sol, &dr), StepMatrices::new(&task, &sol, &ds));
+        let amp = sine_amplitudes(&task, &om);
+        let mut rng = ChaCha8Rng::seed_from_u64(st.seed);
+        let mut covs = Vec::new();
+        for _ in 0..st.runs {
+            let before = rng.get_word_pos();
+            covs.push(one_run(&task, &sol, &st, d, &mr, &Command::Random, &mut rng, &om).second_moment);
+            assert_eq!(rng.get_word_pos() - before, words_per_run(&task, &st));
+            let phase: Vec<f64> = (0..om.len())
+                .map(|_| {
+                    use rand::RngExt;
+                    rng.random::<f64>() * 2.0 * std::f64::consts::PI
+                })
+                .collect();
+            let cmd = Command::Sines {
+                omega: &om,
+                amp: &amp,
+                phase,
+            };
+            one_run(&task, &sol, &st, d, &ms, &cmd, &mut rng, &om);
+        }
+        let n = task.n();
+        for i in 0..n {
+            for j in 0..n {
+                let v: Vec<f64> = covs.iter().map(|c| c[(i, j)]).collect();
+                let (m, sd) = mean_sd(&v);
+                assert_eq!(m.to_bits(), ex.cov.mean[i][j].to_bits(), "mean[{i}][{j}]");
+                assert_eq!(sd.to_bits(), ex.cov.sigma[i][j].to_bits(), "sigma[{i}][{j}]");
+            }
+        }
+    }
+
+    /// The memo returns the experiment of equal inputs and computes a new one for any change.
+    #[test]
+    fn the_memo_keys_on_every_input() {
+        let task = pursuit(Plant::Integrator, 1.0);
+        let sol = solve(&task, &operator(), &Conventions::default()).unwrap();
+        let st = short_settings();
+        let om = input_frequencies(st.record_s);
+        let a = run(&task, &sol, &st, &om).unwrap();
+        let b = run(&task, &sol, &st, &om).unwrap();
+        assert_eq!(a.cov.mean, b.cov.mean);
+        let c = run(&task, &sol, &Settings { seed: 8, ..st }, &om).unwrap();
+        assert_ne!(a.cov.mean, c.cov.mean);
+        assert_ne!(
+            key(&task, &sol, &st, &om),
+            key(&task, &sol, &Settings { runs: 4, ..st }, &om)
+        );
+    }
 }

@@ -111,13 +111,14 @@ fn cost(e: &[f64]) -> f64 {
     e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64
 }
 
-/// $Q = \partial e/\partial p$ by central differences; returns `(Q, scales)`.
+/// $Q = \partial e/\partial p$ by central differences, the columns in parallel (each is
+/// two independent model solutions; the result does not depend on the order).
 pub fn jacobian<F>(f: &F, p: &[f64], specs: &[ParamSpec]) -> Result<Mat<f64>, OcmError>
 where
-    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError>,
+    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError> + Sync,
 {
-    let mut cols = Vec::with_capacity(p.len());
-    for j in 0..p.len() {
+    use rayon::prelude::*;
+    let column = |j: usize| -> Result<Vec<f64>, OcmError> {
         let h = 1e-4 * p[j].abs().max(specs[j].scale);
         let mut pp = p.to_vec();
         pp[j] = p[j] + h;
@@ -125,7 +126,7 @@ where
         pp[j] = p[j] - h;
         let em = f(&pp);
         // At a domain edge (e.g. τ = 0, a noise ratio at its bound) a one-sided difference.
-        let col: Vec<f64> = match (ep, em) {
+        Ok(match (ep, em) {
             (Ok(a), Ok(b)) => a.iter().zip(&b).map(|(x, y)| (x - y) / (2.0 * h)).collect(),
             (Ok(a), Err(_)) => {
                 let e0 = f(p)?;
@@ -136,9 +137,11 @@ where
                 e0.iter().zip(&b).map(|(x, y)| (x - y) / h).collect()
             }
             (Err(e), Err(_)) => return Err(e),
-        };
-        cols.push(col);
-    }
+        })
+    };
+    let results: Vec<Result<Vec<f64>, OcmError>> = (0..p.len()).into_par_iter().map(column).collect();
+    // The first failing column's error, as a sequential loop would report it.
+    let cols = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     let n = cols.first().map_or(0, Vec::len);
     Ok(Mat::from_fn(n, p.len(), |i, j| cols[j][i]))
 }
@@ -201,7 +204,7 @@ fn sensitivities(q: &Mat<f64>, dp: &[f64]) -> Vec<f64> {
 /// The Gauss–Newton search from `p0`.
 pub fn fit<F>(f: &F, p0: &[f64], specs: &[ParamSpec], settings: Settings) -> Result<Fit, OcmError>
 where
-    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError>,
+    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError> + Sync,
 {
     let mut p = p0.to_vec();
     let mut e = f(&p)?;
@@ -321,7 +324,7 @@ where
 /// Singular values and rank of the scaled Jacobian at `p` (no search).
 pub fn jacobian_rank<F>(f: &F, p: &[f64], specs: &[ParamSpec], rank_tol: f64) -> Result<(Vec<f64>, usize), OcmError>
 where
-    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError>,
+    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError> + Sync,
 {
     let q = jacobian(f, p, specs)?;
     let s = scales(p, specs);
@@ -335,7 +338,7 @@ where
 /// most independent parameters first), at most `rank` of them.
 pub fn identifiable_subset<F>(f: &F, p: &[f64], specs: &[ParamSpec], rank: usize) -> Result<Vec<usize>, OcmError>
 where
-    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError>,
+    F: Fn(&[f64]) -> Result<Vec<f64>, OcmError> + Sync,
 {
     let q = jacobian(f, p, specs)?;
     let s = scales(p, specs);

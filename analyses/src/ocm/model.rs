@@ -40,6 +40,7 @@
 use crate::linalg::error::LinalgError;
 use crate::linalg::expm::expm;
 use crate::linalg::lyapunov::lyap;
+use crate::linalg::riccati::Condition;
 use crate::lti::discretize::van_loan;
 use crate::lti::lqg::{lqe, lqr};
 use faer::Mat;
@@ -451,7 +452,7 @@ fn regulator(task: &Task, p: &Params, g: &[f64]) -> Result<Mat<f64>, OcmError> {
     let q = task.c_obs.transpose() * &qy * &task.c_obs;
     let q = Mat::from_fn(n, n, |i, j| 0.5 * (q[(i, j)] + q[(j, i)]));
     let r = Mat::from_fn(g.len(), g.len(), |i, j| if i == j { g[i] } else { 0.0 });
-    let reg = lqr(&a, &b, &q, &r, None).map_err(la("control-rate regulator (CARE)"))?;
+    let reg = lqr(&a, &b, &q, &r, None, Condition::Skip).map_err(la("control-rate regulator (CARE)"))?;
     Ok(reg.k)
 }
 
@@ -629,7 +630,7 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
             }
         });
         let vy = Mat::from_fn(ny, ny, |i, j| if i == j { v_y[i] } else { 0.0 });
-        let est = lqe(&a_e, &Mat::<f64>::identity(ne, ne), &c_est, &w_e, &vy)
+        let est = lqe(&a_e, &Mat::<f64>::identity(ne, ne), &c_est, &w_e, &vy, Condition::Skip)
             .map_err(la("Kalman filter on the delayed observations (CARE)"))?;
         let e_tau = if tau_est > 0.0 {
             let drift = van_loan(&a_e, &w_e, tau_est).map_err(la("predictor error integral"))?;
