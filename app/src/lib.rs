@@ -12,6 +12,7 @@ pub mod cmd;
 pub mod context;
 pub mod error;
 pub mod ranges;
+pub mod timing;
 
 use clap::Parser;
 use std::ffi::OsString;

@@ -26,6 +26,8 @@ pub struct IndexEntry {
     pub files: Vec<String>,
     /// The JSON record, when written.
     pub record: Option<Value>,
+    /// Wall-clock and CPU time of the analysis (s), from its record.
+    pub time_s: Option<(f64, Option<f64>)>,
 }
 
 fn esc(s: &str) -> String {
@@ -139,6 +141,14 @@ code {{ font-size: 0.82em; background: #f3f3f3; padding: 1px 3px; }}
                 id = esc(&e.id)
             );
         }
+        if let Some((wall, cpu)) = e.time_s {
+            let cpu = cpu.map_or(String::new(), |c| format!(", CPU {}", crate::text::short(c, 3)));
+            let _ = writeln!(
+                s,
+                "<div class=\"note\">analysis {} s{cpu} s</div>",
+                esc(&crate::text::short(wall, 3))
+            );
+        }
         if let Some(r) = &e.record {
             let h = headline(r, 5);
             if !h.is_empty() {
@@ -200,8 +210,10 @@ mod tests {
             command: "acoss run fig-1".into(),
             files: vec!["fig-1.png".into(), "fig-1.rrd".into()],
             record: None,
+            time_s: Some((12.34, Some(24.5))),
         };
         let h = index_html("t", &[e]);
+        assert!(h.contains("analysis 12.3 s, CPU 24.5 s"), "{h}");
         assert!(h.contains("A &lt;b&gt;"));
         assert!(h.contains("<img src=\"fig-1.png\""));
         assert!(h.contains("href=\"fig-1.rrd\""));

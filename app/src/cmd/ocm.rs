@@ -36,7 +36,7 @@ fn task_err(src: &str) -> impl Fn(OcmError) -> anyhow::Error + '_ {
 }
 
 fn identify(a: OcmIdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
-    let super::verbs::Dest { dir, name } = super::verbs::dest(&a.out, "ocm-identify")?;
+    let super::verbs::Dest { dir, name, started } = super::verbs::dest(&a.out, "ocm-identify")?;
     if a.covariance.is_none() && a.describing_function.is_none() {
         return bad_input("acoss ocm identify: give --covariance, --describing-function or both");
     }
@@ -96,7 +96,7 @@ fn identify(a: OcmIdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         ("fit", st.record["stop"].as_str().unwrap_or("").to_string()),
     ];
     let toml_text = of::updated_task_toml(&text, &shown, &est, &prov).map_err(|e| BadInput(e.to_string()))?;
-    let mut files = outputs(&dir, &figure_product(&name, "", st)?)?;
+    let mut files = outputs(&dir, &figure_product(&name, "", st)?, &started.read())?;
     files.add(dir.join(format!("{name}-task.toml")), toml_text.into_bytes());
     for p in files.commit().map_err(crate::error::output_error)? {
         writeln!(out, "{}", p.display())?;

@@ -89,7 +89,7 @@ pub fn simulate(a: SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let csv = comments + &to_csv(&rec);
     let uff = record_uff(&exp, &hdr, &lm.source);
     let st = simulation_study(&lm.model, &lm.source, &design, &exp);
-    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?)?;
+    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?, &d.started.read())?;
     files.add(d.dir.join("record.csv"), csv.into_bytes());
     files.add(d.dir.join("record.uff"), uff.into_bytes());
     for p in files.commit().map_err(crate::error::output_error)? {
@@ -291,7 +291,7 @@ pub fn identify(a: IdentifyArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         short(id.value, 8)
     ));
     let toml_text = model.to_toml_string();
-    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?)?;
+    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?, &d.started.read())?;
     files.add(d.dir.join("identified.toml"), toml_text.into_bytes());
     for p in files.commit().map_err(crate::error::output_error)? {
         writeln!(out, "{}", p.display())?;

@@ -13,6 +13,7 @@ use crate::cli::{
 use crate::cmd::run::outputs;
 use crate::context::{AnalysisOptions, Ctx, LoadedModel, load_spec};
 use crate::error::{BadInput, bad_input};
+use crate::timing::Stopwatch;
 use acoss_analyses::cases::shapes::StructureModes;
 use acoss_analyses::control::ControlError;
 use acoss_analyses::fmt::short;
@@ -34,6 +35,8 @@ use std::path::{Path, PathBuf};
 pub(crate) struct Dest {
     pub(crate) dir: PathBuf,
     pub(crate) name: String,
+    /// Started when the verb's arguments are parsed: the analysis's time in its JSON.
+    pub(crate) started: Stopwatch,
 }
 
 /// The output directory and a validated file stem (`--name`, default `verb`).
@@ -52,11 +55,12 @@ pub(crate) fn dest(o: &VerbOut, verb: &str) -> anyhow::Result<Dest> {
     Ok(Dest {
         dir: o.out.clone(),
         name,
+        started: Stopwatch::start(),
     })
 }
 
 fn write_product(d: &Dest, product: Product, out: &mut dyn Write) -> anyhow::Result<()> {
-    let files = outputs(&d.dir, &product)?;
+    let files = outputs(&d.dir, &product, &d.started.read())?;
     for p in files.commit().map_err(crate::error::output_error)? {
         writeln!(out, "{}", p.display())?;
     }
@@ -294,7 +298,7 @@ pub fn lqg(a: LqgArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let st = cst::lqg_sigma("", &design, lqg_view(a.view)).map_err(|e| ctrl(Some(&sm), e))?;
     let product = figure_product(&d.name, "", st)?;
     // The controller file is committed with the figure's files: all of them or none.
-    let mut files = outputs(&d.dir, &product)?;
+    let mut files = outputs(&d.dir, &product, &d.started.read())?;
     if let Some(path) = &a.save_controller {
         let k = design.d.compensator().map_err(|e| ctrl(Some(&sm), e))?;
         let mut f = StateSpaceFile::continuous(
@@ -450,7 +454,7 @@ pub fn era(a: EraArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         other => anyhow::anyhow!(other),
     })?;
     let uff = a.save_uff.as_ref().map(|_| era_modes_uff(&st.record, &records[0]));
-    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?)?;
+    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?, &d.started.read())?;
     if let (Some(p), Some(text)) = (&a.save_uff, uff) {
         files.add(p.clone(), text.into_bytes());
     }
@@ -545,7 +549,7 @@ pub fn modes(a: ModesArgs, out: &mut dyn Write) -> anyhow::Result<()> {
         st.about_md = format!("From `{shown}`:\n\n{list}\n{}", st.about_md);
         st.record["inputs"]["notes"] = json!(notes);
     }
-    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?)?;
+    let mut files = outputs(&d.dir, &figure_product(&d.name, "", st)?, &d.started.read())?;
     if let (Some(p), Some(text)) = (&a.save_uff, uff_text) {
         files.add(p.clone(), text.into_bytes());
     }
