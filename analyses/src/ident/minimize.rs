@@ -111,6 +111,13 @@ pub struct MinimizeOptions {
     /// Return the last iterate (with `nr_iterations == max_nr`) instead of an error when
     /// Newton–Raphson has not stopped within `max_nr` iterations.
     pub accept_at_limit: bool,
+    /// End Step 1 of a frequency once its Newton step is within this many standard
+    /// deviations of the parameter ($|g_p|/\sqrt{H_{pp}} \le k\sqrt{J_\text{scale}}$, the
+    /// units of Step 2's stopping rule, with $H_{pp} > 0$): the frequency is then inside
+    /// its valley, where Newton–Raphson converges in a few steps, and further
+    /// modified-gradient steps only refine what Step 2 does anyway. `None`: Step 1 runs
+    /// to its own convergence (the exact analysis's figures).
+    pub gradient_exit_sigma: Option<f64>,
 }
 
 impl Default for MinimizeOptions {
@@ -120,6 +127,7 @@ impl Default for MinimizeOptions {
             max_nr: 60,
             step_tol: 1e-9,
             accept_at_limit: false,
+            gradient_exit_sigma: None,
         }
     }
 }
@@ -185,7 +193,14 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
                 if v < best.0 {
                     best = (v, trial);
                 }
-                let g = lik.partial(&alpha, p, false).0;
+                let (g, h) = lik.partial(&alpha, p, opts.gradient_exit_sigma.is_some());
+                if let Some(k) = opts.gradient_exit_sigma
+                    && v <= best.0
+                    && h > 0.0
+                    && g.abs() / h.sqrt() <= k * lik.scale().sqrt()
+                {
+                    break;
+                }
                 eps *= if g * g_prev > 0.0 { 1.3 } else { 0.2 };
                 g_prev = g;
                 if g == 0.0 || (eps * g).abs() <= 1e-14 * alpha[p].abs() {

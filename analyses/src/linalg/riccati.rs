@@ -89,17 +89,20 @@ pub struct RiccatiDiagnostics {
 fn symplectic_balance(a: &Mat<f64>, g: &Mat<f64>, q: &Mat<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut d = vec![1.0f64; n];
+    // Row-major copies (the sweeps read rows and columns of each n² times).
+    let rm = |m: &Mat<f64>| -> Vec<f64> { (0..n).flat_map(|i| (0..n).map(move |j| m[(i, j)])).collect() };
+    let (a, g, q) = (rm(a), rm(g), rm(q));
     for _sweep in 0..100 {
         let mut changed = false;
         for i in 0..n {
             let (mut c, mut r) = (0.0f64, 0.0f64);
             for j in 0..n {
                 if j != i {
-                    c += (a[(j, i)] * d[i] / d[j]).abs();
-                    r += (a[(i, j)] * d[j] / d[i]).abs();
+                    c += (a[j * n + i] * d[i] / d[j]).abs();
+                    r += (a[i * n + j] * d[j] / d[i]).abs();
                 }
-                c += (q[(j, i)] * d[j] * d[i]).abs();
-                r += (g[(i, j)] / (d[i] * d[j])).abs();
+                c += (q[j * n + i] * d[j] * d[i]).abs();
+                r += (g[i * n + j] / (d[i] * d[j])).abs();
             }
             if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
                 continue;

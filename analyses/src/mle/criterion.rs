@@ -145,6 +145,52 @@ pub struct DataCriterion<'a> {
     last: LastResidual,
     /// The recent responses of single modes.
     responses: ModeResponses,
+    /// The signal matrix of the output-error evaluation, kept for the next one.
+    signals: SignalBuffer,
+    /// The last full evaluation and the last value, by point and $R_d$: the two-step
+    /// procedure asks for both again at the point it stops at (its final Hessian, the
+    /// polish's start).
+    last_eval: LastAt<DataEvaluation>,
+    last_value: LastAt<f64>,
+}
+
+/// A result at one point (the bits of $\alpha$ and $R_d$); cleared by `clone`.
+#[derive(Debug)]
+struct LastAt<T>(std::sync::Mutex<Option<(Vec<u64>, T)>>);
+
+impl<T> Default for LastAt<T> {
+    fn default() -> Self {
+        LastAt(std::sync::Mutex::new(None))
+    }
+}
+
+impl<T> Clone for LastAt<T> {
+    fn clone(&self) -> Self {
+        LastAt::default()
+    }
+}
+
+impl<T: Clone> LastAt<T> {
+    fn get_or(&self, key: Vec<u64>, f: impl FnOnce() -> Result<T, MleError>) -> Result<T, MleError> {
+        if let Some((k, v)) = self.0.lock().unwrap_or_else(|p| p.into_inner()).as_ref()
+            && *k == key
+        {
+            return Ok(v.clone());
+        }
+        let v = f()?;
+        *self.0.lock().unwrap_or_else(|p| p.into_inner()) = Some((key, v.clone()));
+        Ok(v)
+    }
+}
+
+/// See [`DataCriterion::signals`]: the signal matrix and the per-mode signal columns.
+#[derive(Debug, Default)]
+struct SignalBuffer(std::sync::Mutex<Option<(Mat<f64>, Vec<Vec<f64>>)>>);
+
+impl Clone for SignalBuffer {
+    fn clone(&self) -> Self {
+        SignalBuffer::default()
+    }
 }
 
 /// Responses $h_k$ of single modes to the recorded input (before the output vector $c_k$),
@@ -232,6 +278,9 @@ impl<'a> DataCriterion<'a> {
             misfit_factor: 1.0,
             last: LastResidual::default(),
             responses: ModeResponses::default(),
+            signals: SignalBuffer::default(),
+            last_eval: LastAt::default(),
+            last_value: LastAt::default(),
         })
     }
 
@@ -416,10 +465,15 @@ impl<'a> DataCriterion<'a> {
 
     /// Value, gradient, Gauss–Newton Hessian and residual variances at `alpha`.
     pub fn evaluate_full(&self, alpha: &[f64]) -> Result<DataEvaluation, MleError> {
-        match self.filter {
+        self.last_eval.get_or(self.point_key(alpha), || match self.filter {
             Filter::None => self.oe_evaluate(alpha),
             Filter::Kalman { .. } => self.kalman(alpha, true).map(|x| x.0),
-        }
+        })
+    }
+
+    /// The bits of `alpha` and $R_d$ (the caches' key).
+    fn point_key(&self, alpha: &[f64]) -> Vec<u64> {
+        alpha.iter().chain(&self.r_d).map(|x| x.to_bits()).collect()
     }
 
     fn oe_evaluate(&self, alpha: &[f64]) -> Result<DataEvaluation, MleError> {
@@ -460,11 +514,19 @@ impl<'a> DataCriterion<'a> {
                 ns += ni;
             }
         }
-        let mut sig = Mat::<f64>::zeros(n, ns);
+        // The signal matrix of the last evaluation of this size is reused (every column
+        // is written below): a fresh 60 000 × 60 one costs more in page faults and zeroing
+        // than the Gram matrix does in flops.
+        let (mut sig, mut cols) = {
+            let mut buf = self.signals.0.lock().unwrap_or_else(|p| p.into_inner());
+            match buf.take() {
+                Some((m, c)) if m.nrows() == n && m.ncols() == ns => (m, c),
+                _ => (Mat::<f64>::zeros(n, ns), Vec::new()),
+            }
+        };
         // The residual row-major (as the value's), the signals of one mode at a time in
         // plain columns, copied into `sig` for the Gram matrix.
         let mut e = self.exp.y.clone();
-        let mut cols: Vec<Vec<f64>> = Vec::new();
         for (k, m) in v.iter().enumerate() {
             let s = sample_with_sensitivities(m.a0, m.a1, t)?;
             let nb = if need_b[k] { ni } else { 0 };
@@ -523,6 +585,7 @@ impl<'a> DataCriterion<'a> {
         let e = faer::MatRef::from_row_major_slice(&e, n, no).to_owned();
         let gram = sig.transpose() * &sig;
         let cross = sig.transpose() * &e;
+        *self.signals.0.lock().unwrap_or_else(|p| p.into_inner()) = Some((sig, cols));
         let rinv: Vec<f64> = self.r_d.iter().map(|r| 1.0 / r).collect();
         // ψ columns: (signal, channel vector).
         let unit = |j: usize| (0..no).map(|m| if m == j { 1.0 } else { 0.0 }).collect::<Vec<f64>>();
@@ -888,6 +951,12 @@ impl<'a> DataCriterion<'a> {
         if !self.layout.in_domain(alpha) {
             return f64::INFINITY;
         }
+        self.last_value
+            .get_or(self.point_key(alpha), || Ok(self.value_uncached(alpha)))
+            .unwrap_or(f64::INFINITY)
+    }
+
+    fn value_uncached(&self, alpha: &[f64]) -> f64 {
         match self.filter {
             Filter::None => match self.oe_residual_at(alpha) {
                 Ok(e) => {

@@ -253,11 +253,14 @@ fn one_run(
         bins.extend(rb);
     }
     let nb = bins.len();
-    let mut f_u = vec![c64::new(0.0, 0.0); nb];
-    let mut f_e = vec![c64::new(0.0, 0.0); nb];
-    let mut f_c = vec![c64::new(0.0, 0.0); nb];
+    // Fourier sums and their phasors as separate real and imaginary parts (the loop over
+    // the bins then vectorises; the complex products are the same operations).
     let rot: Vec<c64> = bins.iter().map(|w| c64::new(0.0, -w * dt).exp()).collect();
-    let mut ph = vec![c64::new(1.0, 0.0); nb];
+    let (rot_re, rot_im): (Vec<f64>, Vec<f64>) = rot.iter().map(|z| (z.re, z.im)).unzip();
+    let (mut ph_re, mut ph_im) = (vec![1.0; nb], vec![0.0; nb]);
+    let (mut fu_re, mut fu_im) = (vec![0.0; nb], vec![0.0; nb]);
+    let (mut fe_re, mut fe_im) = (vec![0.0; nb], vec![0.0; nb]);
+    let (mut fc_re, mut fc_im) = (vec![0.0; nb], vec![0.0; nb]);
     let vy_sd: Vec<f64> = sol.v_y.iter().map(|v| (v / dt).sqrt()).collect();
     let mut z = vec![0.0; n];
     let mut zp = vec![0.0; n];
@@ -268,12 +271,35 @@ fn one_run(
     let mut y = vec![0.0; ny];
     let pairs = pairs_per_step(task);
     let mut normals = vec![0.0; 2 * pairs];
+    // The sum of sines from unit phasors e^{j(ω_i t + φ_i)}, advanced by e^{jω_iΔt} each
+    // step and set again from sin/cos every RESYNC steps (the rotation's rounding then
+    // stays below 1e-13): two trigonometric calls per sine and step were most of a
+    // sum-of-sines run.
+    const RESYNC: usize = 256;
+    let sines = match cmd {
+        Command::Sines { omega, amp, phase } => Some((*omega, *amp, phase.as_slice())),
+        Command::Random => None,
+    };
+    let k_sines = sines.map_or(0, |s| s.0.len());
+    let step_rot: Vec<c64> = sines.map_or(Vec::new(), |(omega, _, _)| {
+        omega.iter().map(|w| c64::new(0.0, w * dt).exp()).collect()
+    });
+    let mut phasor = vec![c64::new(1.0, 0.0); k_sines];
+    // Each run needs one kind of statistic: the random-command run its second moment, the
+    // sum-of-sines run its Fourier sums.
+    let (want_moment, want_fourier) = (sines.is_none(), sines.is_some());
     for k in 0..(warm + rec) {
         let t = k as f64 * dt;
-        if let Command::Sines { omega, amp, phase } = cmd {
+        if let Some((omega, amp, phase)) = sines {
             let (mut th, mut thd) = (0.0, 0.0);
-            for i in 0..omega.len() {
-                let (s, c) = (omega[i] * t + phase[i]).sin_cos();
+            for i in 0..k_sines {
+                if k % RESYNC == 0 {
+                    let (s, c) = (omega[i] * t + phase[i]).sin_cos();
+                    phasor[i] = c64::new(c, s);
+                } else {
+                    phasor[i] *= step_rot[i];
+                }
+                let (s, c) = (phasor[i].im, phasor[i].re);
                 th += amp[i] * s;
                 thd += amp[i] * omega[i] * c;
             }
@@ -317,20 +343,30 @@ fn one_run(
             };
         }
         // Record.
-        if k >= warm {
+        if k >= warm && want_moment {
             for j in 0..n {
                 for i in 0..n {
                     acc[i * n + j] += chi[i] * chi[j];
                 }
             }
+        }
+        if k >= warm && want_fourier {
             let e = dot(mx.c_err.row(0), &chi);
             let u = chi[u0];
             let c = dot(mx.c_cmd.row(0), &chi);
+            let (xu, xe, xc) = (u * dt, e * dt, c * dt);
             for b in 0..nb {
-                f_u[b] += ph[b] * (u * dt);
-                f_e[b] += ph[b] * (e * dt);
-                f_c[b] += ph[b] * (c * dt);
-                ph[b] *= rot[b];
+                let (pr, pi) = (ph_re[b], ph_im[b]);
+                fu_re[b] += pr * xu;
+                fu_im[b] += pi * xu;
+                fe_re[b] += pr * xe;
+                fe_im[b] += pi * xe;
+                fc_re[b] += pr * xc;
+                fc_im[b] += pi * xc;
+                // (pr + i pi)(rr + i ri), as the complex product computes it.
+                let (rr, ri) = (rot_re[b], rot_im[b]);
+                ph_re[b] = pr * rr - pi * ri;
+                ph_im[b] = pr * ri + pi * rr;
             }
         }
         // Filter: p ← Φ_f p + Γ_f (B u_c(k−d) + K_f y).
@@ -353,6 +389,8 @@ fn one_run(
         std::mem::swap(&mut chi, &mut next);
     }
     let second_moment = Mat::from_fn(n, n, |i, j| acc[i * n + j]) * (1.0 / rec as f64);
+    let zip = |re: &[f64], im: &[f64]| -> Vec<c64> { re.iter().zip(im).map(|(a, b)| c64::new(*a, *b)).collect() };
+    let (f_u, f_e, f_c) = (zip(&fu_re, &fu_im), zip(&fe_re, &fe_im), zip(&fc_re, &fc_im));
     let per = 1 + REMNANT_BINS;
     // Cross-spectra with the command at the input bins: Φ_cu, Φ_cε (×T).
     let cross = (0..omegas.len())

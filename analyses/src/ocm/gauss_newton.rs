@@ -217,6 +217,8 @@ where
     }];
     let mut stop = format!("iteration limit {}", settings.max_iterations);
     let mut by_rule = false;
+    // The Jacobian at the current point, when the search ends there (for the covariance).
+    let mut q_at_p: Option<Mat<f64>> = None;
     for it in 1..=settings.max_iterations {
         let q = jacobian(f, &p, specs)?;
         let s = scales(&p, specs);
@@ -226,6 +228,19 @@ where
         if dp.iter().zip(&s).all(|(d, sc)| d.abs() < 1e-10 * sc) {
             stop = "parameter changes below 1e-10 of their scale".into();
             by_rule = true;
+            q_at_p = Some(q);
+            break;
+        }
+        // The decrease the linear model predicts for the full step: below the stopping
+        // rule's 1e-12 the line search could only find rounding (it then halves the step
+        // some 25 times, one model solution each).
+        let predicted: Vec<f64> = (0..e.len())
+            .map(|i| e[i] + (0..step.len()).map(|j| qs[(i, j)] * step[j]).sum::<f64>())
+            .collect();
+        if (m - cost(&predicted)) <= 1e-12 * m {
+            stop = "predicted relative decrease of M below 1e-12".into();
+            by_rule = true;
+            q_at_p = Some(q);
             break;
         }
         let mut frac = 1.0;
@@ -249,6 +264,7 @@ where
         let Some((trial, et, mt)) = accepted else {
             stop = "no decrease of M along the Gauss–Newton step (minimum reached to working precision)".into();
             by_rule = true;
+            q_at_p = Some(q);
             break;
         };
         let rel = (m - mt) / m.max(f64::MIN_POSITIVE);
@@ -271,7 +287,10 @@ where
             break;
         }
     }
-    let q = jacobian(f, &p, specs)?;
+    let q = match q_at_p {
+        Some(q) => q,
+        None => jacobian(f, &p, specs)?,
+    };
     let s = scales(&p, specs);
     let qs = Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] * s[j]);
     let (_, sv, rank) = min_norm_step(&qs, &e, settings.rank_tol)?;

@@ -613,30 +613,67 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
     for k in 0..m {
         v_m[k] = rho_u[k] * pi;
     }
-    let mut change = f64::INFINITY;
-    let mut last_change = f64::INFINITY;
-    let mut alpha = 1.0f64;
-    for it in 1..=2000 {
-        // Process noise of the estimator model: command noise and G_u v_m.
-        let vm = Mat::from_fn(m, m, |i, j| if i == j { v_m[i] } else { 0.0 });
-        let wm = &gu * &vm * gu.transpose();
-        let w_e = Mat::from_fn(ne, ne, |i, j| {
+    // The process noise of the estimator model is W_e = W_c ⊕ G_u V_m G_uᵀ, linear in V_m,
+    // and so is the predictor-error integral ∫₀^τ e^{As}W_e e^{Aᵀs} ds: its parts for the
+    // command noise and for each motor noise are computed once (Van Loan), and each
+    // iteration below combines them.
+    let w_block = |vm: &[f64], with_command: bool| -> Mat<f64> {
+        let vmm = Mat::from_fn(m, m, |i, j| if i == j { vm[i] } else { 0.0 });
+        let wm = &gu * &vmm * gu.transpose();
+        Mat::from_fn(ne, ne, |i, j| {
             if i < nc && j < nc {
-                wc[(i, j)]
+                if with_command { wc[(i, j)] } else { 0.0 }
             } else if i >= u0 && j >= u0 && i < n && j < n {
                 wm[(i - u0, j - u0)]
             } else {
                 0.0
             }
-        });
+        })
+    };
+    let drift_parts: Option<(Mat<f64>, Vec<Mat<f64>>)> = if tau_est > 0.0 {
+        let dl = |w: &Mat<f64>| van_loan(&a_e, w, tau_est).map_err(la("predictor error integral"));
+        let command = dl(&w_block(&vec![0.0; m], true))?;
+        let motor = (0..m)
+            .map(|k| {
+                dl(&w_block(
+                    &(0..m).map(|i| if i == k { 1.0 } else { 0.0 }).collect::<Vec<_>>(),
+                    false,
+                ))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Some((command, motor))
+    } else {
+        None
+    };
+    // The fixed point v = F(v) of the noise intensities, in x = ln v: Anderson acceleration
+    // (memory ANDERSON_MEMORY, Walker & Ni 2011), restarted when the change fails to
+    // shrink by 10 %; after ANDERSON_RESTARTS such failures (an oscillation, or the
+    // rounding floor), the damped step for the rest of the solve (a fixed point that
+    // oscillates — the K/s² task at small τ_n — is relaxed by halving the step each time
+    // the change fails to shrink). Converged when no intensity changes by more than 1e-13
+    // relative.
+    const ANDERSON_MEMORY: usize = 4;
+    const ANDERSON_RESTARTS: usize = 3;
+    let mut history: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut anderson = true;
+    let mut failures = 0;
+    let mut change = f64::INFINITY;
+    let mut last_change = f64::INFINITY;
+    let mut alpha = 1.0f64;
+    for it in 1..=2000 {
+        let w_e = w_block(&v_m, true);
         let vy = Mat::from_fn(ny, ny, |i, j| if i == j { v_y[i] } else { 0.0 });
         let est = lqe(&a_e, &Mat::<f64>::identity(ne, ne), &c_est, &w_e, &vy, Condition::Skip)
             .map_err(la("Kalman filter on the delayed observations (CARE)"))?;
-        let e_tau = if tau_est > 0.0 {
-            let drift = van_loan(&a_e, &w_e, tau_est).map_err(la("predictor error integral"))?;
-            &e_a_tau * &est.p * e_a_tau.transpose() + drift
-        } else {
-            est.p.clone()
+        let e_tau = match &drift_parts {
+            Some((command, motor)) => {
+                let mut drift = command.clone();
+                for (k, d) in motor.iter().enumerate() {
+                    drift += d * v_m[k];
+                }
+                &e_a_tau * &est.p * e_a_tau.transpose() + drift
+            }
+            None => est.p.clone(),
         };
         let drive = &e_a_tau * &est.l * &vy * est.l.transpose() * e_a_tau.transpose();
         let drive = Mat::from_fn(ne, ne, |i, j| 0.5 * (drive[(i, j)] + drive[(j, i)]));
@@ -668,14 +705,59 @@ pub fn solve(task: &Task, p: &Params, conv: &Conventions) -> Result<Solution, Oc
                     .into(),
             });
         }
-        // Damped in log space: a fixed point that oscillates (the K/s² task at small τ_n
-        // does) is relaxed by halving the step each time the change fails to shrink.
-        if change > 0.9 * last_change {
-            alpha = (alpha * 0.5).max(0.02);
+        let xk: Vec<f64> = v_y.iter().chain(&v_m).map(|v| v.ln()).collect();
+        let gk: Vec<f64> = new_vy.iter().chain(&new_vm).map(|v| v.ln()).collect();
+        let fk: Vec<f64> = gk.iter().zip(&xk).map(|(g, x)| g - x).collect();
+        if anderson && change > 0.9 * last_change {
+            failures += 1;
+            history.clear();
+            anderson = failures < ANDERSON_RESTARTS;
+        }
+        let next: Vec<f64> = if anderson && !history.is_empty() {
+            // Anderson: x⁺ = x + f − (ΔX + ΔF)γ, γ = argmin ‖f − ΔF γ‖, the differences
+            // between successive iterates, newest first.
+            let cols = history.len();
+            let dim = xk.len();
+            let mut dx = Mat::<f64>::zeros(dim, cols);
+            let mut df = Mat::<f64>::zeros(dim, cols);
+            let mut prev = (xk.clone(), fk.clone());
+            for (c, (xo, fo)) in history.iter().rev().enumerate() {
+                for i in 0..dim {
+                    dx[(i, c)] = prev.0[i] - xo[i];
+                    df[(i, c)] = prev.1[i] - fo[i];
+                }
+                prev = (xo.clone(), fo.clone());
+            }
+            let f_col = Mat::<f64>::from_fn(dim, 1, |i, _| fk[i]);
+            use faer::linalg::solvers::SolveLstsq;
+            let gamma = df.qr().solve_lstsq(&f_col);
+            let corr = (&dx + &df) * &gamma;
+            let cand: Vec<f64> = (0..dim).map(|i| xk[i] + fk[i] - corr[(i, 0)]).collect();
+            if cand.iter().all(|v| v.is_finite()) {
+                cand
+            } else {
+                anderson = false;
+                xk.iter().zip(&fk).map(|(x, f)| x + alpha * f).collect()
+            }
+        } else {
+            // Damped in log space (halved only once Anderson has given up).
+            if !anderson && failures > ANDERSON_RESTARTS && change > 0.9 * last_change {
+                alpha = (alpha * 0.5).max(0.02);
+            }
+            if !anderson {
+                failures = failures.max(ANDERSON_RESTARTS + 1);
+            }
+            xk.iter().zip(&fk).map(|(x, f)| x + alpha * f).collect()
+        };
+        if anderson {
+            history.push((xk, fk));
+        }
+        if history.len() > ANDERSON_MEMORY {
+            history.remove(0);
         }
         last_change = change;
-        for (v, n) in v_y.iter_mut().zip(&new_vy).chain(v_m.iter_mut().zip(&new_vm)) {
-            *v = (v.ln() * (1.0 - alpha) + n.ln() * alpha).exp();
+        for (v, xn) in v_y.iter_mut().chain(v_m.iter_mut()).zip(&next) {
+            *v = xn.exp();
         }
         if change < 1e-13 {
             return Ok(Solution {
