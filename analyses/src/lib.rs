@@ -15,6 +15,7 @@
 //! * [`formats`] — universal files (UFF), NASTRAN OP4 and MATLAB MAT files in and out.
 //! * [`records`] — measured records (CSV with a time column) for ERA and identification.
 //! * [`random`] — seeded normal deviates for the simulations.
+//! * [`memo`] — results computed once per process (shared Monte-Carlo runs).
 //! * [`printed`] — printed values of the source documents and comparisons with them.
 //! * [`synthetic`] — seeded synthetic modal models of any size (tests, benchmarks, examples).
 //! * [`plot`] — what a study plots: named series, quantities and roles (drawn by `acoss-viz`).
@@ -29,6 +30,7 @@ pub mod ident;
 pub mod likelihood;
 pub mod linalg;
 pub mod lti;
+pub mod memo;
 pub mod mle;
 pub mod model;
 pub mod ocm;

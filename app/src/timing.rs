@@ -161,13 +161,14 @@ mod tests {
 
     #[test]
     fn cpu_time_counts_work_and_not_sleep() {
-        let s = Stopwatch::start();
-        std::thread::sleep(std::time::Duration::from_millis(30));
-        let slept = s.read();
+        // A pool's CPU time is its own threads': sleeping there is not CPU time, whatever
+        // the other tests of this binary do meanwhile.
+        let ((), slept) = measured(1, || std::thread::sleep(std::time::Duration::from_millis(30))).unwrap();
         assert!(slept.wall_s >= 0.03, "{slept:?}");
         if let Some(c) = slept.cpu_s {
             assert!(c < 0.02, "sleeping is not CPU time: {slept:?}");
         }
+        // The process clock counts a busy loop (and whatever else runs in the process).
         let s = Stopwatch::start();
         let mut x = 0.0f64;
         while s.read().wall_s < 0.05 {

@@ -157,7 +157,9 @@ pub fn plan(plant: &CasesPlant, opts: &SidOptions) -> Result<Vec<DwellTest>, Cas
             ..*t
         };
         let x0 = vec![0.0; disc.n_states()];
-        let (y, _, _) = disc.simulate(&x0, short.n_total, &limits, |k| test_input(plant, &short, k));
+        let (y, _, _) = disc.simulate(&x0, short.n_total, &limits, |k, u| {
+            write_test_input(plant, &short, k, u)
+        });
         let peak = y
             .chunks(p)
             .flat_map(|row| optical.iter().map(move |&s| row[s].abs()))
@@ -172,18 +174,23 @@ pub fn plan(plant: &CasesPlant, opts: &SidOptions) -> Result<Vec<DwellTest>, Cas
 /// The input of a test at sample `k` (sine of the test's amplitude at the test frequency).
 pub fn test_input(plant: &CasesPlant, t: &DwellTest, k: usize) -> Vec<f64> {
     let mut u = vec![0.0; plant.actuators.len()];
+    write_test_input(plant, t, k, &mut u);
+    u
+}
+
+/// [`test_input`] into `u` (zero on entry).
+fn write_test_input(plant: &CasesPlant, t: &DwellTest, k: usize, u: &mut [f64]) {
     if k < t.n_dwell {
         let time = k as f64 * plant.dt_s;
         u[t.actuator] = t.amplitude * (2.0 * std::f64::consts::PI * t.freq_hz * time).sin();
     }
-    u
 }
 
 /// Simulates one test noise free: (outputs, inputs).
 pub fn run_test(plant: &CasesPlant, disc: &DiscreteModal, t: &DwellTest) -> (Vec<f64>, Vec<f64>) {
     let limits: Vec<f64> = plant.actuators.iter().map(|a| a.limit).collect();
     let x0 = vec![0.0; disc.n_states()];
-    let (y, u, _) = disc.simulate(&x0, t.n_total, &limits, |k| test_input(plant, t, k));
+    let (y, u, _) = disc.simulate(&x0, t.n_total, &limits, |k, u| write_test_input(plant, t, k, u));
     (y, u)
 }
 

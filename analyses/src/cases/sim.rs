@@ -462,6 +462,7 @@ impl CasesPlant {
         Ok(DiscreteModal {
             rows: sparse(&cx),
             drows: sparse(&d),
+            b_rows: (0..n).flat_map(|i| (0..m).map(move |a| self.b[(i, a)])).collect(),
             blocks,
             b: self.b.clone(),
             cx,
@@ -492,6 +493,8 @@ pub struct DiscreteModal {
     rows: Vec<Vec<(usize, f64)>>,
     /// Non-zero entries of each row of `d`.
     drows: Vec<Vec<(usize, f64)>>,
+    /// `b` row-major (the step reads a row per mode).
+    b_rows: Vec<f64>,
 }
 
 impl DiscreteModal {
@@ -533,30 +536,34 @@ impl DiscreteModal {
 
     /// One step $x \leftarrow \Phi x + \Gamma b^\mathsf{T}u$.
     pub fn step(&self, x: &mut [f64], u: &[f64]) {
+        let m = self.n_inputs;
         for (i, blk) in self.blocks.iter().enumerate() {
-            let f: f64 = (0..self.n_inputs).map(|a| self.b[(i, a)] * u[a]).sum();
+            let f: f64 = self.b_rows[i * m..(i + 1) * m].iter().zip(u).map(|(b, u)| b * u).sum();
             let (q, v) = (x[2 * i], x[2 * i + 1]);
             x[2 * i] = blk[0][0] * q + blk[0][1] * v + blk[2][0] * f;
             x[2 * i + 1] = blk[1][0] * q + blk[1][1] * v + blk[2][1] * f;
         }
     }
 
-    /// Simulates from `x0` with the input `u(k)` (clipped to `limits`), returning the
-    /// noise-free outputs (`n_steps` × outputs, row-major) and the applied inputs.
+    /// Simulates from `x0` with the input `u(k, u_k)` (writing step k's inputs into
+    /// `u_k`, zero on entry; clipped to `limits`), returning the noise-free outputs
+    /// (`n_steps` × outputs, row-major) and the applied inputs.
     pub fn simulate(
         &self,
         x0: &[f64],
         n_steps: usize,
         limits: &[f64],
-        mut u: impl FnMut(usize) -> Vec<f64>,
+        mut u: impl FnMut(usize, &mut [f64]),
     ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let p = self.cx.nrows();
         let m = self.n_inputs;
         let mut x = x0.to_vec();
         let mut ys = vec![0.0; n_steps * p];
         let mut us = vec![0.0; n_steps * m];
+        let mut uk = vec![0.0; m];
         for k in 0..n_steps {
-            let mut uk = u(k);
+            uk.fill(0.0);
+            u(k, &mut uk);
             for (a, v) in uk.iter_mut().enumerate() {
                 *v = v.clamp(-limits[a], limits[a]);
             }
@@ -637,8 +644,7 @@ pub fn impulse_response(
         x0[2 * i + 1] = plant.b[(i, a)] * impulse_n_s;
     }
     let limits = vec![f64::INFINITY; plant.actuators.len()];
-    let m = plant.actuators.len();
-    disc.simulate(&x0, n_steps, &limits, |_| vec![0.0; m]).0
+    disc.simulate(&x0, n_steps, &limits, |_, _| {}).0
 }
 
 /// Last time (s) at which |y| exceeds `level` (None if never).

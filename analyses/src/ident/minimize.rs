@@ -61,6 +61,12 @@ pub trait Criterion {
     fn floor(&self, _alpha: &[f64], _p: usize) -> Option<f64> {
         None
     }
+    /// The half-power half-width of frequency parameter $p$'s valley at $\alpha$, in its
+    /// own units ($2\zeta\omega^2 = a_1\sqrt{a_0}$ for $a_0 = \omega^2$), if the criterion
+    /// knows it ([`MinimizeOptions::gradient_exit`]).
+    fn valley_width(&self, _alpha: &[f64], _p: usize) -> Option<f64> {
+        None
+    }
     /// $\partial J/\partial\alpha_p$ and $\partial^2J/\partial\alpha_p^2$ alone (Step 1); by default
     /// from the full evaluation.
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
@@ -111,13 +117,15 @@ pub struct MinimizeOptions {
     /// Return the last iterate (with `nr_iterations == max_nr`) instead of an error when
     /// Newton–Raphson has not stopped within `max_nr` iterations.
     pub accept_at_limit: bool,
-    /// End Step 1 of a frequency once its Newton step is within this many standard
-    /// deviations of the parameter ($|g_p|/\sqrt{H_{pp}} \le k\sqrt{J_\text{scale}}$, the
-    /// units of Step 2's stopping rule, with $H_{pp} > 0$): the frequency is then inside
-    /// its valley, where Newton–Raphson converges in a few steps, and further
-    /// modified-gradient steps only refine what Step 2 does anyway. `None`: Step 1 runs
-    /// to its own convergence (the exact analysis's figures).
-    pub gradient_exit_sigma: Option<f64>,
+    /// End Step 1 of a frequency once its Newton step is below this fraction of the
+    /// frequency's valley width ($H_{pp} > 0$ and $|g_p/H_{pp}| \le f\,w_p$,
+    /// [`Criterion::valley_width`]): the frequency is then well inside its valley, where
+    /// Newton–Raphson converges in a few steps, and further modified-gradient steps only
+    /// refine what Step 2 does anyway. (Measured against the width, not against the
+    /// local σ: far from a valley the likelihood is flat, and a small gradient over a
+    /// small curvature there is no sign of a minimum.) `None`, or a criterion without
+    /// widths: Step 1 runs to its own convergence (the exact analysis's figures).
+    pub gradient_exit: Option<f64>,
 }
 
 impl Default for MinimizeOptions {
@@ -127,7 +135,7 @@ impl Default for MinimizeOptions {
             max_nr: 60,
             step_tol: 1e-9,
             accept_at_limit: false,
-            gradient_exit_sigma: None,
+            gradient_exit: None,
         }
     }
 }
@@ -193,11 +201,12 @@ pub fn two_step<C: Criterion + ?Sized>(lik: &C, alpha0: &[f64], opts: &MinimizeO
                 if v < best.0 {
                     best = (v, trial);
                 }
-                let (g, h) = lik.partial(&alpha, p, opts.gradient_exit_sigma.is_some());
-                if let Some(k) = opts.gradient_exit_sigma
+                let exit = opts.gradient_exit.zip(lik.valley_width(&alpha, p));
+                let (g, h) = lik.partial(&alpha, p, exit.is_some());
+                if let Some((f, w)) = exit
                     && v <= best.0
                     && h > 0.0
-                    && g.abs() / h.sqrt() <= k * lik.scale().sqrt()
+                    && (g / h).abs() <= f * w
                 {
                     break;
                 }

@@ -141,8 +141,11 @@ pub struct DataCriterion<'a> {
     /// Misfit factor of the stopping rules (≥ 1): steps are measured in standard
     /// deviations of a residual this many times $R_d$ (see [`Criterion::scale`]).
     pub misfit_factor: f64,
-    /// The output-error residual of the last point evaluated.
-    last: LastResidual,
+    /// The output-error residual at the last point [`DataCriterion::value_at`] or
+    /// [`Criterion::partial`] computed: Step 1 of the two-step procedure asks for the
+    /// value and then the partial derivative at the same point, and the partial then
+    /// needs only the sensitivity of its own parameter (one mode) against that residual.
+    last: LastAt<std::sync::Arc<Vec<f64>>>,
     /// The recent responses of single modes.
     responses: ModeResponses,
     /// The signal matrix of the output-error evaluation, kept for the next one.
@@ -156,7 +159,7 @@ pub struct DataCriterion<'a> {
 
 /// A result at one point (the bits of $\alpha$ and $R_d$); cleared by `clone`.
 #[derive(Debug)]
-struct LastAt<T>(std::sync::Mutex<Option<(Vec<u64>, T)>>);
+struct LastAt<T>(std::sync::Mutex<Option<Keyed<T>>>);
 
 impl<T> Default for LastAt<T> {
     fn default() -> Self {
@@ -185,7 +188,10 @@ impl<T: Clone> LastAt<T> {
 
 /// See [`DataCriterion::signals`]: the signal matrix and the per-mode signal columns.
 #[derive(Debug, Default)]
-struct SignalBuffer(std::sync::Mutex<Option<(Mat<f64>, Vec<Vec<f64>>)>>);
+struct SignalBuffer(std::sync::Mutex<Option<Signals>>);
+
+/// The signal matrix and the signal columns of one mode.
+type Signals = (Mat<f64>, Vec<Vec<f64>>);
 
 impl Clone for SignalBuffer {
     fn clone(&self) -> Self {
@@ -199,7 +205,10 @@ impl Clone for SignalBuffer {
 /// summed in the same order as without the cache, so it is the same to the last bit.
 /// Kept only while the responses of every mode twice over fit in [`RESPONSE_CACHE_VALUES`].
 #[derive(Debug, Default)]
-struct ModeResponses(std::sync::Mutex<Vec<(Vec<u64>, std::sync::Arc<Vec<f64>>)>>);
+struct ModeResponses(std::sync::Mutex<Vec<Keyed<std::sync::Arc<Vec<f64>>>>>);
+
+/// A value by the bits of what it was computed from.
+type Keyed<T> = (Vec<u64>, T);
 
 impl Clone for ModeResponses {
     fn clone(&self) -> Self {
@@ -209,19 +218,6 @@ impl Clone for ModeResponses {
 
 /// The most samples × modes the response cache holds (128 MB of `f64`).
 const RESPONSE_CACHE_VALUES: usize = 16 << 20;
-
-/// The output-error residual at the last point [`DataCriterion::value_at`] or
-/// [`Criterion::partial`] computed: Step 1 of the two-step procedure asks for the value and
-/// then the partial derivative at the same point, and the partial then needs only the
-/// sensitivity of its own parameter (one mode) against that residual.
-#[derive(Debug, Default)]
-struct LastResidual(std::sync::Mutex<Option<(Vec<u64>, std::sync::Arc<Vec<f64>>)>>);
-
-impl Clone for LastResidual {
-    fn clone(&self) -> Self {
-        LastResidual::default()
-    }
-}
 
 fn bits(alpha: &[f64]) -> Vec<u64> {
     alpha.iter().map(|x| x.to_bits()).collect()
@@ -276,7 +272,7 @@ impl<'a> DataCriterion<'a> {
             r_d,
             filter,
             misfit_factor: 1.0,
-            last: LastResidual::default(),
+            last: LastAt::default(),
             responses: ModeResponses::default(),
             signals: SignalBuffer::default(),
             last_eval: LastAt::default(),
@@ -365,19 +361,12 @@ impl<'a> DataCriterion<'a> {
         Ok(e)
     }
 
-    /// The output-error residual at `alpha` (row-major), from [`LastResidual`] when it is
+    /// The output-error residual at `alpha` (row-major), kept in `last` when it is
     /// the last point asked for.
     fn oe_residual_at(&self, alpha: &[f64]) -> Result<std::sync::Arc<Vec<f64>>, MleError> {
-        let key = bits(alpha);
-        let mut last = self.last.0.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some((k, e)) = last.as_ref()
-            && *k == key
-        {
-            return Ok(e.clone());
-        }
-        let e = std::sync::Arc::new(self.oe_residuals(&self.layout.values(alpha))?);
-        *last = Some((key, e.clone()));
-        Ok(e)
+        self.last.get_or(bits(alpha), || {
+            Ok(std::sync::Arc::new(self.oe_residuals(&self.layout.values(alpha))?))
+        })
     }
 
     /// $\partial I/\partial\alpha_p$ and $\partial^2I/\partial\alpha_p^2$ (Gauss–Newton) of the
@@ -1103,6 +1092,7 @@ impl FilterPass {
     /// (states, inputs, outputs); always inlined, so a call with constant `dims` gets
     /// loops of known length.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // small matrices indexed by row and column
     fn run(
         &mut self,
         (ns, ni, no): (usize, usize, usize),
@@ -1529,6 +1519,19 @@ impl Criterion for DataCriterion<'_> {
         };
         (a0 > 0.0).then(|| 2e-9 * a0.sqrt())
     }
+    /// $a_1\sqrt{a_0}$ of the mode of frequency parameter `p` (its damping free, or held
+    /// at the base value).
+    fn valley_width(&self, alpha: &[f64], p: usize) -> Option<f64> {
+        let Slot::A0(k) = self.layout.slots[p] else {
+            return None;
+        };
+        let a1 = match self.layout.slots.iter().position(|s| *s == Slot::A1(k)) {
+            Some(q) => alpha[q],
+            None => self.layout.base[k].a1,
+        };
+        (alpha[p] > 0.0 && a1 > 0.0).then(|| a1 * alpha[p].sqrt())
+    }
+
     fn partial(&self, alpha: &[f64], p: usize, curvature: bool) -> (f64, f64) {
         if !self.layout.in_domain(alpha) {
             return (0.0, 0.0);

@@ -99,7 +99,6 @@ pub struct IdentifyOptions {
 impl IdentifyOptions {
     /// All modes, all parameters, no filter, $R$ estimated.
     pub fn output_error() -> Self {
-        // (See `GRADIENT_EXIT_SIGMA`.)
         IdentifyOptions {
             filter: Filter::None,
             method: Method::All,
@@ -111,7 +110,7 @@ impl IdentifyOptions {
                 max_nr: 100,
                 step_tol: 1e-3,
                 accept_at_limit: false,
-                gradient_exit_sigma: Some(GRADIENT_EXIT_SIGMA),
+                gradient_exit: Some(GRADIENT_EXIT),
             },
             scan: None,
             add_together: ADD_TOGETHER_FACTOR,
@@ -120,11 +119,12 @@ impl IdentifyOptions {
 }
 
 /// Step 1 of the identification's two-step procedure ends for a frequency once its
-/// Newton step is within this many standard deviations ([`MinimizeOptions::gradient_exit_sigma`]):
-/// inside the valley, where Step 2 converges in a few steps. Run to its own convergence
-/// (1e-14 relative), Step 1 took about 25 value-and-gradient passes per frequency on a
-/// one-mode record, twice what Step 2 then needs.
-pub const GRADIENT_EXIT_SIGMA: f64 = 1.0;
+/// Newton step is below this fraction of the frequency's valley width
+/// ([`MinimizeOptions::gradient_exit`]): well inside the valley, where Step 2 converges in
+/// a few steps. Run to its own convergence (1e-14 relative), Step 1 took about 25
+/// value-and-gradient passes per frequency on a one-mode record, twice what Step 2 then
+/// needs.
+pub const GRADIENT_EXIT: f64 = 1e-3;
 
 /// A stage of a procedure (a sweep or a model order). A stage of one mode at a time or
 /// add one mode at a time that reaches `max_nr` keeps its last iterate (`nr_iterations`

@@ -154,7 +154,7 @@ impl Rows {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn row(&self, i: usize) -> &[f64] {
         &self.a[i * self.cols..(i + 1) * self.cols]
     }
@@ -162,7 +162,7 @@ impl Rows {
 
 /// $\sum_j r_j x_j$ in index order (the order of the sums this module always used, so the
 /// experiment's numbers do not depend on how the loop is written).
-#[inline]
+#[inline(always)]
 fn dot(r: &[f64], x: &[f64]) -> f64 {
     r.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
 }
@@ -314,8 +314,8 @@ fn one_run(
         for i in 0..n {
             xh[i] = dot(mx.e_tau.row(i), &p) + zp[i];
         }
-        for c in 0..m {
-            uc[c] = -dot(mx.lambda.row(c), &xh);
+        for (c, u) in uc.iter_mut().enumerate() {
+            *u = -dot(mx.lambda.row(c), &xh);
         }
         uc_hist[slot * m..(slot + 1) * m].copy_from_slice(&uc);
         let lag = (k >= d).then(|| (k - d) % hist_len);

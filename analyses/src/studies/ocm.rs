@@ -1116,6 +1116,43 @@ pub fn identify_roundtrip(pr: &OcmPrinted, plant: Plant) -> Result<FigureStudy<V
 /// whether another minimum is inside the 95 % region, number of minima.
 type SeedResult = (Vec<f64>, Vec<f64>, f64, bool, usize);
 
+/// One seed of [`identify_monte_carlo`].
+fn monte_carlo_seed(
+    task: &crate::ocm::model::Task,
+    conv: &Conventions,
+    sol: &crate::ocm::model::Solution,
+    truth: &Params,
+    free: &[ParamId],
+    om: &[f64],
+    seed: u64,
+) -> Result<SeedResult, OcmError> {
+    let free = free.to_vec();
+    let ex = experiment::run(
+        task,
+        sol,
+        &experiment::Settings {
+            seed,
+            ..default_experiment()
+        },
+        om,
+    )?;
+    let problem = Problem {
+        task,
+        conv,
+        base: truth.clone(),
+        free: free.clone(),
+        cov: Some(&ex.cov),
+        freq: Some(&ex.freq),
+        what: Match::Both,
+    };
+    let mf = problem.fit_multistart(EXTRA_STARTS, seed)?;
+    let chi2_truth: f64 = problem.residuals(&problem.values(truth))?.iter().map(|e| e * e).sum();
+    let lr = chi2_truth - mf.minima[0].chi2;
+    let (_, ambiguous) = minima_md(task, &free, &mf);
+    let std = mf.best.std.clone().unwrap_or_else(|| vec![f64::NAN; free.len()]);
+    Ok((mf.best.params.clone(), std, lr, ambiguous, mf.minima.len()))
+}
+
 /// Monte Carlo of the identification: `seeds` experiments of the same design (seeds
 /// 1..=seeds), each identified with multi-start; the empirical mean and standard deviation
 /// of every parameter beside the truth and the median Gauss–Newton σ.
@@ -1130,30 +1167,13 @@ pub fn identify_monte_carlo(pr: &OcmPrinted, plant: Plant, seeds: usize) -> Resu
     let per_seed: Vec<Result<SeedResult, OcmError>> = (1..=seeds as u64)
         .into_par_iter()
         .map(|seed| {
-            let ex = experiment::run(
-                &task,
-                &sol,
-                &experiment::Settings {
-                    seed,
-                    ..default_experiment()
-                },
-                &om,
-            )?;
-            let problem = Problem {
-                task: &task,
-                conv: &conv,
-                base: truth.clone(),
-                free: free.clone(),
-                cov: Some(&ex.cov),
-                freq: Some(&ex.freq),
-                what: Match::Both,
-            };
-            let mf = problem.fit_multistart(EXTRA_STARTS, seed)?;
-            let chi2_truth: f64 = problem.residuals(&problem.values(&truth))?.iter().map(|e| e * e).sum();
-            let lr = chi2_truth - mf.minima[0].chi2;
-            let (_, ambiguous) = minima_md(&task, &free, &mf);
-            let std = mf.best.std.clone().unwrap_or_else(|| vec![f64::NAN; free.len()]);
-            Ok((mf.best.params.clone(), std, lr, ambiguous, mf.minima.len()))
+            // One seed's experiment and identification, once per process (the acceptance
+            // test's six seeds are the first six of the catalogue item's twelve).
+            let key = format!(
+                "ocm monte carlo seed {seed} {truth:?} {task:?} {conv:?} {:?} {EXTRA_STARTS}",
+                default_experiment()
+            );
+            crate::memo::once(key, || monte_carlo_seed(&task, &conv, &sol, &truth, &free, &om, seed))
         })
         .collect();
     let mut est = Vec::new();

@@ -957,6 +957,18 @@ pub fn monte_carlo_advanced(
     seed0: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
+    // Once per process: the catalogue item and its acceptance test share the run.
+    crate::memo::once(format!("monte_carlo_advanced {seeds} {seed0} {advanced:?}"), || {
+        monte_carlo_advanced_run(advanced, seeds, seed0, progress)
+    })
+}
+
+fn monte_carlo_advanced_run(
+    advanced: &ModalModel,
+    seeds: usize,
+    seed0: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
     let truth = advanced_first(advanced, 10, OutputKind::Rate);
     let design = advanced_design();
     let opts = IdentifyOptions {
@@ -1079,6 +1091,18 @@ pub fn monte_carlo_rigid(
     seed0: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
+    // Once per process: the catalogue item and its acceptance test share the run.
+    crate::memo::once(format!("monte_carlo_rigid {seeds} {seed0} {advanced:?}"), || {
+        monte_carlo_rigid_run(advanced, seeds, seed0, progress)
+    })
+}
+
+fn monte_carlo_rigid_run(
+    advanced: &ModalModel,
+    seeds: usize,
+    seed0: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(FigureStudy<Value>, Vec<Comparison>), MleError> {
     let truth = advanced_with_rigid(advanced);
     let design = advanced_design();
     let opts = IdentifyOptions {
@@ -1142,6 +1166,10 @@ pub fn monte_carlo_rigid(
     ))
 }
 
+/// Run sets of [`monte_carlo_roll`] (without the filter, with it from rest, the
+/// steady-state filter on 300 s and on [`ROLL_LONG_S`] records).
+pub const ROLL_RUN_SETS: usize = 4;
+
 /// One filter's roll-axis Monte Carlo.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RollCheck {
@@ -1180,18 +1208,31 @@ pub fn monte_carlo_roll(
     seed0: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(FigureStudy<Value>, Vec<RollCheck>), MleError> {
+    // Once per process: the catalogue item and its acceptance test share the run.
+    crate::memo::once(format!("monte_carlo_roll {seeds} {seed0} {baseline:?}"), || {
+        monte_carlo_roll_run(baseline, seeds, seed0, progress)
+    })
+}
+
+fn monte_carlo_roll_run(
+    baseline: &ModalModel,
+    seeds: usize,
+    seed0: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(FigureStudy<Value>, Vec<RollCheck>), MleError> {
     let truth = roll_axis(baseline);
     let start = truth.with_modes(&[9]);
     let (w_t, z_t) = (start.modes[0].omega_rad_per_s, start.modes[0].zeta);
     let design = Design::report(TestSignal::Ts1, OutputKind::Position);
     let mut checks = Vec::new();
     // (filter: None, Some(from rest)), record length.
-    for (filt, seconds) in [
+    let sets: [(Option<bool>, f64); ROLL_RUN_SETS] = [
         (None, design.duration_s),
         (Some(true), design.duration_s),
         (Some(false), design.duration_s),
         (Some(false), ROLL_LONG_S),
-    ] {
+    ];
+    for (filt, seconds) in sets {
         let design = Design {
             duration_s: seconds,
             ..design.clone()

@@ -80,7 +80,7 @@ pub fn run(e: &Item<'_>, p: &RecordsPreset, ctx: &Ctx) -> anyhow::Result<Product
         let b = ProgressBar::new(
             seeds as u64
                 * if matches!(p, RecordsPreset::MonteCarloRoll) {
-                    3
+                    records::ROLL_RUN_SETS as u64
                 } else {
                     1
                 },

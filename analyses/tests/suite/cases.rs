@@ -35,7 +35,8 @@ fn setup() -> &'static Setup {
     })
 }
 
-fn campaign(seed: u64) -> SidResult {
+/// The campaign of `seed`, computed afresh.
+fn fresh_campaign(seed: u64) -> SidResult {
     let s = setup();
     identify(
         &s.truth,
@@ -49,9 +50,15 @@ fn campaign(seed: u64) -> SidResult {
     .unwrap()
 }
 
+/// The campaign of `seed`, once per test binary (the 21-seed test and the determinism
+/// test share seed 2).
+fn campaign(seed: u64) -> SidResult {
+    acoss_analyses::memo::once(format!("cases test campaign {seed}"), || fresh_campaign(seed))
+}
+
 fn default_campaign() -> &'static SidResult {
     static C: OnceLock<SidResult> = OnceLock::new();
-    C.get_or_init(|| campaign(1))
+    C.get_or_init(|| fresh_campaign(1))
 }
 
 /// The stand-in's first eight flexible modes are within 5 % of the paper's frequency table
@@ -258,13 +265,21 @@ fn noise_free_campaign_is_exact() {
 /// removes that).
 #[test]
 fn identification_accuracy_over_21_seeds() {
+    use rayon::prelude::*;
     let mut z_err: Vec<Vec<f64>> = vec![Vec::new(); 8];
-    for seed in 1..=21u64 {
-        let r = if seed == 1 {
-            default_campaign().clone()
-        } else {
-            campaign(seed)
-        };
+    // The 21 campaigns in parallel (each is independent and seeded), checked in seed order.
+    let runs: Vec<(u64, SidResult)> = (1..=21u64)
+        .into_par_iter()
+        .map(|seed| {
+            let r = if seed == 1 {
+                default_campaign().clone()
+            } else {
+                campaign(seed)
+            };
+            (seed, r)
+        })
+        .collect();
+    for (seed, r) in runs {
         for m in &r.modes {
             let df = m.freq_hz / m.freq_true_hz - 1.0;
             let dz = m.zeta / m.zeta_true - 1.0;
@@ -424,7 +439,7 @@ shape = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
 #[test]
 fn campaign_is_deterministic() {
     let a = default_campaign();
-    let b = campaign(1);
+    let b = fresh_campaign(1);
     for (x, y) in a.modes.iter().zip(&b.modes) {
         assert_eq!(x.freq_hz.to_bits(), y.freq_hz.to_bits());
         assert_eq!(x.zeta.to_bits(), y.zeta.to_bits());

@@ -9,8 +9,8 @@ use acoss_analyses::ocm::ident::{Match, ParamId, Problem, all_params, exact_stat
 use acoss_analyses::ocm::model::{Conventions, OcmError, Params, solve, stationarity_identities};
 use acoss_analyses::ocm::tasks::{Plant, command_variances, input_frequencies, pursuit};
 use acoss_analyses::studies::ocm::{
-    EXTRA_STARTS, OcmPrinted, Which, chi2_quantile, default_experiment, free_params, identify_monte_carlo, infer_k,
-    offset_start, printed_params,
+    EXTRA_STARTS, OcmPrinted, Which, chi2_quantile, default_experiment, free_params, infer_k, offset_start,
+    printed_params,
 };
 
 /// Table 1 frequency match (K/s; τ_n of the time match) and Table 2 frequency match (K/s²).
@@ -375,20 +375,6 @@ fn seeded_experiment_round_trip_contains_the_truth() {
 }
 
 #[test]
-fn monte_carlo_likelihood_region_is_calibrated() {
-    // Six seeded experiments: the truth inside the best fit's 95 % likelihood-ratio region
-    // in at least 4 (binomial, p = 0.95: P(X ≤ 3) = 0.002).
-    let pr = OcmPrinted::from_toml_str(acoss_assets::OCM_PRINTED.text).unwrap();
-    let st = identify_monte_carlo(&pr, Plant::Integrator, 6).unwrap();
-    let inside = st.record["truth_inside_95"].as_u64().unwrap();
-    assert!(inside >= 4, "{inside} of 6");
-    // Every parameter's empirical spread and median Gauss–Newton σ are reported.
-    for p in st.record["parameters"].as_array().unwrap() {
-        assert!(p["sd"].as_f64().unwrap() > 0.0 && p["median_gn_sigma"].as_f64().unwrap() > 0.0);
-    }
-}
-
-#[test]
 fn chi2_quantiles_are_close_to_the_tables() {
     // Wilson–Hilferty against printed χ² tables: k = 8: 15.507 (95 %), 26.124 (99.9 %).
     assert!((chi2_quantile(8, 1.645) - 15.507).abs() < 0.05);
@@ -402,7 +388,7 @@ fn model_agrees_with_the_scipy_peer() {
     // Lyapunov and expm (analyses/tests/data/ocm_peer.json). Both solve the same fixed
     // point to 1e-13; the covariance and Y_eff agree to 1e-8 relative (the two Riccati
     // solvers' residuals, ~1e-12, amplified by the fixed point's sensitivity).
-    let j: serde_json::Value = serde_json::from_str(include_str!("data/ocm_peer.json")).unwrap();
+    let j: serde_json::Value = serde_json::from_str(include_str!("../data/ocm_peer.json")).unwrap();
     let task = pursuit(Plant::Integrator, 1.0);
     let p = Params {
         tau_s: 0.13,

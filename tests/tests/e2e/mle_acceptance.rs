@@ -322,8 +322,7 @@ fn convergence_of_the_two_step_procedure_on_the_expected_likelihood() {
 /// search first (`--scan 2.5`) every start from ½ to 2 ends on the estimate from the truth
 /// start: observed within 0.012 σ (seed 1) and 0.004 σ (seed 3, where the damping is held
 /// on its floor and the frequency still minimised, see `lower_bound` in `minimize`).
-#[test]
-fn convergence_on_one_mode_records_with_the_frequency_search() {
+fn one_mode_convergence(seed: u64, kalman: bool, starts: &[f64], plain_check: bool) {
     use acoss_analyses::ident::exact::FreeKind;
     use acoss_analyses::likelihood::KalmanSetup;
     use acoss_analyses::mle::criterion::Filter;
@@ -334,46 +333,116 @@ fn convergence_on_one_mode_records_with_the_frequency_search() {
     let truth = roll_axis(&baseline());
     let design = Design::report(TestSignal::Ts1, OutputKind::Position);
     let w0 = KalmanSetup::report().w0_filter;
-    for seed in [1, 3] {
-        let exp = simulate(&truth, &Design { seed, ..design.clone() }).unwrap();
-        for filter in [Filter::None, Filter::Kalman { w0, from_rest: false }] {
-            let plain = IdentifyOptions {
-                filter,
-                r0: Some(design.r0),
-                free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
-                ..IdentifyOptions::output_error()
-            };
-            let opts = IdentifyOptions {
-                scan: Some(2.5),
-                ..plain.clone()
-            };
-            let reference = identify(&exp, &truth.with_modes(&[9]), &opts).unwrap();
-            let start_at = |f: f64| {
-                let mut start = truth.with_modes(&[9]);
-                start.modes[0].omega_rad_per_s *= f;
-                start
-            };
-            for f in [0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.25, 1.5, 1.75, 2.0] {
-                let id = identify(&exp, &start_at(f), &opts).unwrap();
-                let d = (id.estimate[0] - reference.estimate[0]).abs() / reference.sigma[0];
-                assert!(
-                    d < 0.05,
-                    "seed {seed}, {filter:?}, f = {f}: ω {} against {} ({d} σ)",
-                    id.estimate[0].sqrt(),
-                    reference.estimate[0].sqrt()
-                );
-            }
-            if seed == 1 {
-                // Without the search, from twice the frequency the steps stop far above.
-                let id = identify(&exp, &start_at(2.0), &plain).unwrap();
-                assert!(
-                    id.estimate[0].sqrt() > 1.5 * reference.estimate[0].sqrt(),
-                    "{filter:?}: {}",
-                    id.estimate[0].sqrt()
-                );
-            }
-        }
+    let exp = simulate(&truth, &Design { seed, ..design.clone() }).unwrap();
+    let filter = if kalman {
+        Filter::Kalman { w0, from_rest: false }
+    } else {
+        Filter::None
+    };
+    let plain = IdentifyOptions {
+        filter,
+        r0: Some(design.r0),
+        free: Some(vec![FreeKind::Omega2, FreeKind::TwoZetaOmega]),
+        ..IdentifyOptions::output_error()
+    };
+    let opts = IdentifyOptions {
+        scan: Some(2.5),
+        ..plain.clone()
+    };
+    let reference = identify(&exp, &truth.with_modes(&[9]), &opts).unwrap();
+    let start_at = |f: f64| {
+        let mut start = truth.with_modes(&[9]);
+        start.modes[0].omega_rad_per_s *= f;
+        start
+    };
+    for &f in starts {
+        let id = identify(&exp, &start_at(f), &opts).unwrap();
+        let d = (id.estimate[0] - reference.estimate[0]).abs() / reference.sigma[0];
+        assert!(
+            d < 0.05,
+            "seed {seed}, {filter:?}, f = {f}: ω {} against {} ({d} σ)",
+            id.estimate[0].sqrt(),
+            reference.estimate[0].sqrt()
+        );
     }
+    if seed == 1 && plain_check {
+        // Without the search, from twice the frequency the steps stop far above.
+        let id = identify(&exp, &start_at(2.0), &plain).unwrap();
+        assert!(
+            id.estimate[0].sqrt() > 1.5 * reference.estimate[0].sqrt(),
+            "{filter:?}: {}",
+            id.estimate[0].sqrt()
+        );
+    }
+}
+
+const BELOW: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 0.95];
+const ABOVE: [f64; 6] = [1.05, 1.1, 1.25, 1.5, 1.75, 2.0];
+
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search_seed_1() {
+    one_mode_convergence(1, false, &[BELOW, ABOVE].concat(), true);
+}
+
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search_seed_1_filter_below() {
+    one_mode_convergence(1, true, &BELOW, false);
+}
+
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search_seed_1_filter_above() {
+    one_mode_convergence(1, true, &ABOVE, true);
+}
+
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search_seed_3() {
+    one_mode_convergence(3, false, &[BELOW, ABOVE].concat(), true);
+}
+
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search_seed_3_filter_below() {
+    one_mode_convergence(3, true, &BELOW, false);
+}
+
+#[test]
+fn convergence_on_one_mode_records_with_the_frequency_search_seed_3_filter_above() {
+    one_mode_convergence(3, true, &ABOVE, true);
+}
+
+/// The record, the options and the estimate from the truth start of
+/// [`seven_mode_convergence`], computed once for its three tests.
+#[allow(clippy::type_complexity)]
+fn seven_mode_reference() -> &'static (
+    acoss_analyses::mle::experiment::Experiment,
+    acoss_analyses::mle::procedure::IdentifyOptions,
+    acoss_analyses::mle::procedure::Identification,
+) {
+    use acoss_analyses::mle::criterion::Filter;
+    use acoss_analyses::mle::experiment::{Design, simulate};
+    use acoss_analyses::mle::procedure::{IdentifyOptions, identify};
+    use acoss_analyses::model::OutputKind;
+    use acoss_analyses::section3::TestSignal;
+    static R: std::sync::OnceLock<(
+        acoss_analyses::mle::experiment::Experiment,
+        IdentifyOptions,
+        acoss_analyses::mle::procedure::Identification,
+    )> = std::sync::OnceLock::new();
+    R.get_or_init(|| {
+        let truth = roll_axis(&baseline());
+        let design = Design::report(TestSignal::Ts1, OutputKind::Position);
+        let exp = simulate(&truth, &design).unwrap();
+        // R estimated: the residual is dominated by the process noise's response, so σ from
+        // R₁ = 1e-14 would be far below the estimates' real spread (and the stopping rule's
+        // unit with it).
+        let opts = IdentifyOptions {
+            r0: None,
+            filter: Filter::None,
+            scan: Some(2.5),
+            ..IdentifyOptions::output_error()
+        };
+        let reference = identify(&exp, &truth, &opts).unwrap();
+        (exp, opts, reference)
+    })
 }
 
 /// On a record (the roll axis, 7 modes identified, 300 s, W = 0.01 U₁) the two-step
@@ -387,35 +456,19 @@ fn convergence_on_one_mode_records_with_the_frequency_search() {
 /// from 0.5 0.17 σ away, from 0.6 a slightly lower minimum (ΔI·N = −0.25), from 1.05..1.25
 /// 4.8 σ (0.36 %) away and from 1.5..2 0.3..1.3 σ away, at higher I (σ from the residual
 /// variance, which understates the spread of a coloured residual).
-#[test]
-fn convergence_on_a_record_with_the_frequency_search() {
-    use acoss_analyses::mle::criterion::Filter;
-    use acoss_analyses::mle::experiment::{Design, simulate};
-    use acoss_analyses::mle::procedure::{IdentifyOptions, identify};
-    use acoss_analyses::model::OutputKind;
-    use acoss_analyses::section3::TestSignal;
+fn seven_mode_convergence(starts: &[f64]) {
+    use acoss_analyses::mle::procedure::identify;
+    let (exp, opts, reference) = seven_mode_reference();
     let truth = roll_axis(&baseline());
-    let design = Design::report(TestSignal::Ts1, OutputKind::Position);
-    let exp = simulate(&truth, &design).unwrap();
-    // R estimated: the residual is dominated by the process noise's response, so σ from
-    // R₁ = 1e-14 would be far below the estimates' real spread (and the stopping rule's
-    // unit with it).
-    let opts = IdentifyOptions {
-        r0: None,
-        filter: Filter::None,
-        scan: Some(2.5),
-        ..IdentifyOptions::output_error()
-    };
-    let reference = identify(&exp, &truth, &opts).unwrap();
     let p = reference
         .ids
         .iter()
         .position(|x| x.mode == 9 && x.kind == ParamKind::Omega2)
         .unwrap();
-    for f in [0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.05, 1.1, 1.25, 1.5, 1.75, 2.0] {
+    for &f in starts {
         let mut start = truth.clone();
         start.modes.iter_mut().find(|m| m.id == 9).unwrap().omega_rad_per_s *= f;
-        let id = identify(&exp, &start, &opts).unwrap();
+        let id = identify(exp, &start, opts).unwrap();
         let d = (id.estimate[p] - reference.estimate[p]).abs() / reference.sigma[p];
         eprintln!(
             "f {f}: ω₉ {} ({d} σ) I {} vs {}",
@@ -431,6 +484,21 @@ fn convergence_on_a_record_with_the_frequency_search() {
             reference.estimate[p].sqrt()
         );
     }
+}
+
+#[test]
+fn convergence_on_a_record_with_the_frequency_search_below() {
+    seven_mode_convergence(&[0.5, 0.6, 0.7, 0.8]);
+}
+
+#[test]
+fn convergence_on_a_record_with_the_frequency_search_near() {
+    seven_mode_convergence(&[0.9, 0.95, 1.05, 1.1]);
+}
+
+#[test]
+fn convergence_on_a_record_with_the_frequency_search_above() {
+    seven_mode_convergence(&[1.25, 1.5, 1.75, 2.0]);
 }
 
 /// The exact analysis extended to the sampled experiment and to process noise

@@ -207,10 +207,12 @@ fn same_command_gives_same_data() {
         let y = std::fs::read(b.path().join(format!("fig-5-2.{ext}"))).unwrap();
         assert!(x == y, "{ext} differs between runs");
     }
-    // The JSON is identical but for its manifest's checksum of the .rrd.
+    // The JSON is identical but for its manifest's checksum of the .rrd and its timing.
     let json = |d: &std::path::Path| -> serde_json::Value {
         let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("fig-5-2.json")).unwrap()).unwrap();
         v["files"]["fig-5-2.rrd"] = serde_json::Value::Null;
+        // ... and the time the analysis took.
+        v["timing"] = serde_json::Value::Null;
         v
     };
     assert_eq!(json(a.path()), json(b.path()), "json differs between runs");
@@ -219,21 +221,104 @@ fn same_command_gives_same_data() {
     assert_eq!(sa, sb);
 }
 
-/// Every runnable id: its files exist; a figure's recording carries its CSV as data and
-/// shows only text the viewer's fonts draw; the index lists every item.
+/// The runnable ids, in groups that each run in one test (no test over a minute on two
+/// cores): every Monte Carlo alone (it shares its run with its acceptance test in
+/// `mle_acceptance` or `ocm_acceptance`, `acoss_analyses::memo`), the operator items by
+/// plant (they share an experiment), the rest by family.
+const GROUPS: &[&[&str]] = &[
+    &["ocm-identify-monte-carlo"],
+    &["ident-monte-carlo-roll"],
+    &["ident-monte-carlo-rigid"],
+    &["ident-monte-carlo", "ident-add-one-mode"],
+    &[
+        "ocm-table-1",
+        "ocm-fig-5",
+        "ocm-identify-k-s",
+        "ocm-table-3",
+        "ocm-table-3-map",
+    ],
+    &[
+        "ocm-table-2",
+        "ocm-fig-6",
+        "ocm-identify-k-s2",
+        "ocm-table-4",
+        "ocm-table-4-map",
+        "ocm-identifiability",
+        "ocm-table-5",
+    ],
+    &["cases-"],
+    &["fig-2-", "fig-3-", "table-3-2"],
+    &["fig-4-", "likelihood-"],
+    &["fig-5-", "errors-", "fig-6-3", "table-6-"],
+    &["fig-6-", "nyquist-", "lqg-"],
+];
+
+/// The ids of group `g`: the entries named, and the runnable ids starting with a name
+/// that ends in `-`, not claimed by an earlier group.
+fn group_ids(g: usize) -> Vec<String> {
+    let runnable: Vec<String> = acoss::catalog::entries()
+        .into_iter()
+        .filter(|e| e.runnable())
+        .map(|e| e.id.to_string())
+        .collect();
+    let claims = |k: usize, id: &str| {
+        GROUPS[k]
+            .iter()
+            .any(|n| if n.ends_with('-') { id.starts_with(n) } else { id == *n })
+    };
+    runnable
+        .into_iter()
+        .filter(|id| claims(g, id) && (0..g).all(|k| !claims(k, id)))
+        .collect()
+}
+
 #[test]
-fn reproduce_writes_every_runnable_id_with_its_data() {
-    let dir = tempfile::tempdir().unwrap();
-    let r = acoss(&["reproduce", "--out", dir.path().to_str().unwrap()]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+fn every_runnable_id_is_in_one_group_and_the_index_lists_every_item() {
+    let mut all: Vec<String> = (0..GROUPS.len()).flat_map(group_ids).collect();
+    let n = all.len();
+    all.sort();
+    all.dedup();
+    assert_eq!(all.len(), n, "an id in two groups");
     let list = acoss(&["list"]);
+    let runnable: Vec<&str> = list
+        .stdout
+        .lines()
+        .filter(|l| !l.contains("not possible"))
+        .map(|l| l.split_whitespace().next().unwrap())
+        .collect();
+    for id in &runnable {
+        assert!(
+            all.iter().any(|a| a == id),
+            "{id} is in no group of the reproduction tests"
+        );
+    }
+    assert_eq!(all.len(), runnable.len());
+    // The index lists every catalogue item, runnable or not, with or without files.
+    let dir = tempfile::tempdir().unwrap();
+    acoss::cmd::reproduce::write_index(dir.path(), None).unwrap();
     let index = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
-    let mut figures = 0;
-    for line in list.stdout.lines().filter(|l| !l.contains("not possible")) {
+    for line in list.stdout.lines() {
         let id = line.split_whitespace().next().unwrap();
-        let kind = line.split_whitespace().nth(1).unwrap();
         assert!(index.contains(&format!("id=\"{id}\"")), "{id} not in index.html");
-        let exts: &[&str] = if kind == "figure" {
+    }
+}
+
+/// Group `g` of the reproduction: every file of each id exists; a figure's recording
+/// carries its CSV as data and shows only text the viewer's fonts draw; its JSON records
+/// the time its analysis took; no temporary file is left.
+fn reproduce_group(g: usize) {
+    let ids = group_ids(g);
+    assert!(!ids.is_empty(), "group {g} is empty");
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec!["run"];
+    args.extend(ids.iter().map(String::as_str));
+    args.extend(["--out", dir.path().to_str().unwrap()]);
+    let r = acoss(&args);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for id in &ids {
+        let e = acoss::catalog::find(id).unwrap();
+        let figure = e.kind == acoss::catalog::Kind::Figure;
+        let exts: &[&str] = if figure {
             &["rrd", "png", "csv", "json"]
         } else {
             &["md", "csv", "json"]
@@ -241,8 +326,10 @@ fn reproduce_writes_every_runnable_id_with_its_data() {
         for ext in exts {
             assert!(dir.path().join(format!("{id}.{ext}")).exists(), "{id}.{ext} missing");
         }
-        if kind == "figure" {
-            figures += 1;
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join(format!("{id}.json"))).unwrap()).unwrap();
+        assert!(num(&j["timing"]["wall_s"]) >= 0.0, "{id}: timing");
+        if figure {
             assert_table_matches_csv(dir.path(), id);
             let bytes = std::fs::read(dir.path().join(format!("{id}.rrd"))).unwrap();
             for t in texts(&bytes).unwrap() {
@@ -253,13 +340,79 @@ fn reproduce_writes_every_runnable_id_with_its_data() {
             assert!(png.width() > 500, "{id}");
         }
     }
-    assert!(figures > 50);
-    // No temporary files are left behind.
     for e in std::fs::read_dir(dir.path()).unwrap() {
         let name = e.unwrap().file_name().into_string().unwrap();
-        assert!(!name.contains(".tmp-"), "leftover {name}");
+        assert!(
+            !name.contains(".tmp-") && !name.starts_with(".acoss-s"),
+            "leftover {name}"
+        );
     }
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("fig-3-9.json")).unwrap()).unwrap();
-    assert!(num(&j["headline"]["sigma1_max_db"]) < 0.0);
+    if ids.iter().any(|i| i == "fig-3-9") {
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("fig-3-9.json")).unwrap()).unwrap();
+        assert!(num(&j["headline"]["sigma1_max_db"]) < 0.0);
+    }
+}
+
+#[test]
+fn reproduce_ocm_monte_carlo() {
+    reproduce_group(0);
+}
+#[test]
+fn reproduce_ident_monte_carlo_roll() {
+    reproduce_group(1);
+}
+#[test]
+fn reproduce_ident_monte_carlo_rigid() {
+    reproduce_group(2);
+}
+#[test]
+fn reproduce_ident_monte_carlo_advanced_and_add_one_mode() {
+    reproduce_group(3);
+}
+#[test]
+fn reproduce_ocm_k_s() {
+    reproduce_group(4);
+}
+#[test]
+fn reproduce_ocm_k_s2() {
+    reproduce_group(5);
+}
+#[test]
+fn reproduce_cases() {
+    reproduce_group(6);
+}
+#[test]
+fn reproduce_sections_2_and_3() {
+    reproduce_group(7);
+}
+#[test]
+fn reproduce_likelihood() {
+    reproduce_group(8);
+}
+#[test]
+fn reproduce_identifiability() {
+    reproduce_group(9);
+}
+#[test]
+fn reproduce_control() {
+    reproduce_group(10);
+}
+
+/// `acoss reproduce` itself: the index, the slowest-ten table, the timing of each record.
+#[test]
+fn reproduce_writes_the_index_and_the_slowest_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = acoss(&["reproduce", "--only", "fig-3-", "--out", dir.path().to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout.contains("slowest") && r.stdout.contains("wall clock"),
+        "{}",
+        r.stdout
+    );
+    let index = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    assert!(
+        index.contains("id=\"fig-3-8\"") && index.contains("analysis "),
+        "the index shows each time"
+    );
 }

@@ -121,7 +121,7 @@ fn model_toml_round_trip() {
 fn text_parsers_never_panic() {
     let mut r = rng(2);
     let model_text = acoss_assets::model("acoss2-advanced").unwrap().text;
-    let structure = include_str!("../../examples/truss.toml");
+    let structure = include_str!("../../../examples/truss.toml");
     for _ in 0..CASES {
         let s = text(&mut r);
         let _ = ModalModel::parse(&s, ModelFormat::Toml);
